@@ -1,0 +1,175 @@
+//! Generalised forces besides inertia and gravity: friction, wind drag on
+//! the payload, external disturbances.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::ParamError;
+
+/// How Coulomb friction `P sign(q̇)` is evaluated.
+///
+/// `sign()` is discontinuous at `q̇ = 0`: a fixed-step integrator then makes
+/// the force flip every step around rest (chatter) and injects energy. The
+/// smooth law `P tanh(q̇ / v_s)` agrees with `sign` to within 1 % once
+/// `|q̇| > 2.65 v_s` and is what the twin uses by default.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "law", rename_all = "snake_case", deny_unknown_fields)]
+pub enum CoulombLaw {
+    /// `P sign(q̇)`, exactly as printed in the thesis.
+    Sign,
+    /// `P tanh(q̇ / velocity_scale)`; velocity_scale in m/s or rad/s.
+    Tanh { velocity_scale: f64 },
+}
+
+impl Default for CoulombLaw {
+    fn default() -> Self {
+        CoulombLaw::Tanh {
+            velocity_scale: 1e-2,
+        }
+    }
+}
+
+/// Viscous and Coulomb friction per generalised coordinate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Friction<const N: usize> {
+    /// Viscous coefficients: N·s/m for translations, N·m·s/rad for angles.
+    pub viscous: [f64; N],
+    /// Coulomb levels: N for translations, N·m for angles.
+    pub coulomb: [f64; N],
+    pub coulomb_law: CoulombLaw,
+}
+
+impl<const N: usize> Default for Friction<N> {
+    fn default() -> Self {
+        Self::none()
+    }
+}
+
+impl<const N: usize> Friction<N> {
+    pub fn none() -> Self {
+        Self {
+            viscous: [0.0; N],
+            coulomb: [0.0; N],
+            coulomb_law: CoulombLaw::default(),
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for i in 0..N {
+            if !(self.viscous[i].is_finite() && self.viscous[i] >= 0.0) {
+                return Err(ParamError::new(
+                    format!("friction.viscous[{i}]"),
+                    format!("must be a non-negative finite number, got {}", self.viscous[i]),
+                ));
+            }
+            if !(self.coulomb[i].is_finite() && self.coulomb[i] >= 0.0) {
+                return Err(ParamError::new(
+                    format!("friction.coulomb[{i}]"),
+                    format!("must be a non-negative finite number, got {}", self.coulomb[i]),
+                ));
+            }
+        }
+        if let CoulombLaw::Tanh { velocity_scale } = self.coulomb_law {
+            if !(velocity_scale.is_finite() && velocity_scale > 0.0) {
+                return Err(ParamError::new(
+                    "friction.coulomb_law.velocity_scale",
+                    format!("must be a positive finite number, got {velocity_scale}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Which generalised coordinates the wind force reaches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WindLoad {
+    /// The drag is a force on the payload point: its generalised force is
+    /// `J_pᵀ F` on every coordinate (physically complete).
+    #[default]
+    PointForce,
+    /// Only the swing coordinates feel the wind, as the thesis assumes in
+    /// Sec. 3.3.1 (`ω_d1 = ω_d2 = 0`, `τ_wd = F_wd l cos(θ−φ)`).
+    SwayOnly,
+}
+
+/// Wind drag on the payload, eq. (3.10): `F = ½ ρ_w c_d S_p |v_w| v_w`,
+/// from the horizontal wind velocity `v_w` (the direction the air moves).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WindDrag {
+    /// ρ_w, kg/m³.
+    pub air_density_kg_m3: f64,
+    /// c_d, dimensionless.
+    pub drag_coefficient: f64,
+    /// S_p: effective surface area of the payload, m².
+    pub payload_area_m2: f64,
+    pub load: WindLoad,
+}
+
+impl Default for WindDrag {
+    /// No exposed area: no wind force.
+    fn default() -> Self {
+        Self {
+            air_density_kg_m3: 1.225,
+            drag_coefficient: 1.05,
+            payload_area_m2: 0.0,
+            load: WindLoad::PointForce,
+        }
+    }
+}
+
+impl WindDrag {
+    /// Sec. 5.3.4 values with the given area: ρ_w = 1.225 kg/m³, c_d = 1.05.
+    pub fn thesis(payload_area_m2: f64) -> Self {
+        Self {
+            payload_area_m2,
+            ..Self::default()
+        }
+    }
+
+    /// Drag force magnitude factor `½ ρ c_d S_p`, N·s²/m².
+    pub fn factor(&self) -> f64 {
+        0.5 * self.air_density_kg_m3 * self.drag_coefficient * self.payload_area_m2
+    }
+
+    /// The drag force of a horizontal wind velocity (m/s), N.
+    pub fn force(&self, wind_velocity_m_s: [f64; 2]) -> [f64; 2] {
+        let [vx, vy] = wind_velocity_m_s;
+        let speed = (vx * vx + vy * vy).sqrt();
+        let k = self.factor() * speed;
+        [k * vx, k * vy]
+    }
+
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let checks = [
+            ("wind.air_density_kg_m3", self.air_density_kg_m3),
+            ("wind.drag_coefficient", self.drag_coefficient),
+            ("wind.payload_area_m2", self.payload_area_m2),
+        ];
+        for (field, v) in checks {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(ParamError::new(
+                    field,
+                    format!("must be a non-negative finite number, got {v}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thesis_wind_burst_magnitude() {
+        // Sec. 5.3.4: ρ_w = 1.225, c_d = 1.05, S_p = 12 m², |v_w| ≤ 5.14 m/s
+        // gives a peak drag of about 204 N (the persistent-wind level).
+        let f = WindDrag::thesis(12.0).force([5.14, 0.0]);
+        assert!((f[0] - 0.5 * 1.225 * 1.05 * 12.0 * 5.14 * 5.14).abs() < 1e-9);
+        assert!((f[0] - 204.0).abs() < 1.0, "{}", f[0]);
+        assert_eq!(f[1], 0.0);
+    }
+}

@@ -1,0 +1,561 @@
+//! The plant: a crane model with its friction and wind exposure, and the
+//! equations of motion `M(q, t) q̈ + h(q, q̇, t) = τ` derived from the
+//! model's kinematics.
+//!
+//! For point masses `m_k` at `p_k(q, t)` and rigid bodies with orientation
+//! `R_r(q, t)` and body-frame inertia `I_r`:
+//!
+//! ```text
+//! M = Σ m_k J_kᵀ J_k + Σ Ω_rᵀ I_r Ω_r
+//! h = Σ m_k J_kᵀ (a0_k + g ẑ) + Σ Ω_rᵀ (I_r α0_r + ω_r × I_r ω_r)
+//!     + friction(q̇) − J_pᵀ F_wind + d
+//! ```
+//!
+//! with `J_k = ∂p_k/∂q`, `a0_k` the point's acceleration at `q̈ = 0` (it
+//! carries Coriolis, centripetal and all vessel terms), `Ω_r` the
+//! body-frame angular-velocity Jacobian `vee(Rᵀ ∂R/∂q_j)`, `ω_r` the body
+//! angular velocity and `α0_r` its rate at `q̈ = 0`. This is d'Alembert's
+//! principle in generalised coordinates, identical to Euler-Lagrange (3.1)
+//! for `L = T − V`.
+//!
+//! Two forward-mode passes give everything exactly: a Jacobian pass with
+//! an `N`-wide dual number over `q` at the instant, and a second-order pass
+//! with a `Dual2` along the path `(q + s q̇, t + s)`, whose second
+//! derivative is `a0` (and `d²R/ds²` for the rotors).
+
+use nalgebra::{Const, Matrix3, SMatrix, SVector, Vector3, U1};
+use num_dual::{Dual2, DualNum, DualVec};
+
+use crate::error::{ParamError, StepError};
+use crate::forces::{CoulombLaw, Friction, WindDrag, WindLoad};
+use crate::model::{Bodies, CoordinateKind, CraneModel, VesselCoupling, MAX_ROTORS};
+use crate::vessel::{pose_jets, rotation_zyx, Placement, VesselState};
+
+/// Everything outside the crane at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Environment<const N: usize> {
+    pub vessel: VesselState,
+    /// Horizontal wind velocity in the ground frame (x, y), m/s.
+    pub wind_velocity_m_s: [f64; 2],
+    /// External disturbance per coordinate, entering as `M q̈ + h + d = τ`
+    /// (the sign of the thesis's (3.2)), N or N·m.
+    pub disturbance: [f64; N],
+}
+
+impl<const N: usize> Environment<N> {
+    /// Still vessel, no wind, no disturbance.
+    pub fn calm() -> Self {
+        Self {
+            vessel: VesselState::STILL,
+            wind_velocity_m_s: [0.0; 2],
+            disturbance: [0.0; N],
+        }
+    }
+
+    pub fn with_vessel(vessel: VesselState) -> Self {
+        Self {
+            vessel,
+            ..Self::calm()
+        }
+    }
+}
+
+/// Mass matrix, inertial-and-gravity bias and energies, in a generic scalar.
+#[derive(Debug, Clone, Copy)]
+pub struct InertialTerms<S, const N: usize> {
+    pub mass_matrix: SMatrix<S, N, N>,
+    /// `h` without friction, wind and disturbance.
+    pub bias: SVector<S, N>,
+    /// World-frame Jacobian of the payload position, `∂p/∂q`.
+    pub payload_jacobian: SMatrix<S, 3, N>,
+    /// Kinetic energy in the ground frame, J.
+    pub kinetic: S,
+    /// Gravitational potential energy (zero at z_W = 0), J.
+    pub potential: S,
+}
+
+/// One full evaluation of the equations of motion at a state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Evaluation<const N: usize> {
+    pub mass_matrix: SMatrix<f64, N, N>,
+    /// Total bias `h` (inertial, gravity, vessel, friction, wind, disturbance).
+    pub bias: SVector<f64, N>,
+    /// Inertial, centrifugal, Coriolis, vessel and gravity part of `h`.
+    pub bias_inertial: SVector<f64, N>,
+    /// Friction part of `h` (opposes motion).
+    pub bias_friction: SVector<f64, N>,
+    /// Generalised force of the wind on the payload (enters `h` with a minus).
+    pub wind_force: SVector<f64, N>,
+    /// Generalised actuator force `τ = E(q) u + e0(q)`.
+    pub tau: SVector<f64, N>,
+    /// `q̈ = M⁻¹ (τ − h)`.
+    pub acceleration: SVector<f64, N>,
+    pub kinetic_energy_j: f64,
+    pub potential_energy_j: f64,
+    /// Ground-frame sway (δ1 tangential, δ2 radial), rad; see [`Plant::ground_sway`].
+    pub ground_sway_rad: [f64; 2],
+}
+
+/// A crane model, its friction and its exposure to wind.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plant<M, const N: usize> {
+    pub model: M,
+    pub friction: Friction<N>,
+    pub wind: WindDrag,
+}
+
+impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
+    /// A frictionless plant without wind exposure.
+    pub fn new(model: M) -> Result<Self, ParamError> {
+        Self::with_forces(model, Friction::none(), WindDrag::default())
+    }
+
+    pub fn with_forces(model: M, friction: Friction<N>, wind: WindDrag) -> Result<Self, ParamError> {
+        model.validate().map_err(|e| e.within("params"))?;
+        friction.validate()?;
+        wind.validate()?;
+        Ok(Self {
+            model,
+            friction,
+            wind,
+        })
+    }
+
+    pub fn inputs(&self) -> usize {
+        M::ACTUATORS.len()
+    }
+
+    /// Checks that `q` is inside the model's physical domain and finite.
+    pub fn check_state(
+        &self,
+        t: f64,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+    ) -> Result<(), StepError> {
+        if !q.iter().all(|v| v.is_finite()) {
+            return Err(StepError::NonFinite { t, quantity: "q" });
+        }
+        if !qd.iter().all(|v| v.is_finite()) {
+            return Err(StepError::NonFinite { t, quantity: "q_dot" });
+        }
+        for (i, c) in M::COORDINATES.iter().enumerate() {
+            match c.kind {
+                CoordinateKind::Free => {}
+                CoordinateKind::RopeLength if q[i] <= 0.0 => {
+                    return Err(StepError::LimitLeft {
+                        t,
+                        coordinate: c.name,
+                        value: q[i],
+                        limit: "rope length must stay positive",
+                    })
+                }
+                CoordinateKind::SwingAngle if q[i].abs() >= std::f64::consts::FRAC_PI_2 => {
+                    return Err(StepError::LimitLeft {
+                        t,
+                        coordinate: c.name,
+                        value: q[i],
+                        limit: "swing angle must stay below π/2",
+                    })
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
+    /// The vessel motion this model feels (see [`VesselCoupling`]).
+    pub fn effective_vessel(&self, t: f64, vessel: &VesselState) -> Result<VesselState, StepError> {
+        if !vessel.is_finite() {
+            return Err(StepError::NonFinite { t, quantity: "vessel state" });
+        }
+        match M::VESSEL {
+            VesselCoupling::Full => Ok(*vessel),
+            VesselCoupling::TransversePlane => Ok(vessel.transverse_plane()),
+            VesselCoupling::FixedBase if vessel.is_still() => Ok(*vessel),
+            VesselCoupling::FixedBase => Err(StepError::VesselOnFixedBase { t }),
+        }
+    }
+
+    /// `M`, the inertial-gravity part of `h`, the payload Jacobian and the
+    /// energies, over any scalar (f64 on the stepping path, dual numbers for
+    /// exact linearisation). `vessel` holds pose, rate and acceleration as
+    /// arrays in the order of [`crate::vessel::Pose6::to_array`].
+    pub fn inertial_terms<S: DualNum<f64> + Copy>(
+        &self,
+        q: &SVector<S, N>,
+        qd: &SVector<S, N>,
+        vessel: &[[S; 6]; 3],
+    ) -> InertialTerms<S, N> {
+        type Jet<S, const N: usize> = DualVec<S, f64, Const<N>>;
+        let zero = S::zero();
+        let g = self.model.gravity();
+        let masses = self.model.point_masses();
+        let inertias = self.model.rotor_inertias();
+
+        // Pass A: Jacobians at the instant (vessel pose as constants).
+        let place = Placement::at_instant(&vessel[0]);
+        let rot_a: Matrix3<Jet<S, N>> = place.r_wv_rot.map(Jet::from_re);
+        let q_a: SVector<Jet<S, N>, N> = SVector::from_fn(|i, _| Jet::from_re(q[i]).derivative(i));
+        let mut bodies_a = Bodies::<Jet<S, N>>::zeros();
+        self.model.kinematics(&q_a, &mut bodies_a);
+
+        // Pass B: second derivative along (q + s q̇, t + s).
+        let jets = pose_jets(&vessel[0], &vessel[1], &vessel[2]);
+        let place_b = Placement::at_instant(&jets);
+        let q_b: SVector<Dual2<S, f64>, N> =
+            SVector::from_fn(|i, _| Dual2::new(q[i], qd[i], zero));
+        let mut bodies_b = Bodies::<Dual2<S, f64>>::zeros();
+        self.model.kinematics(&q_b, &mut bodies_b);
+
+        let mut mass_matrix = SMatrix::<S, N, N>::from_element(zero);
+        let mut bias = SVector::<S, N>::from_element(zero);
+        let mut payload_jacobian = SMatrix::<S, 3, N>::from_element(zero);
+        let mut kinetic = zero;
+        let mut potential = zero;
+
+        for k in 0..M::POINTS {
+            let m = masses[k];
+            let pa = rot_a * bodies_a.points[k].in_vessel + bodies_a.points[k].in_world;
+            let mut jac = SMatrix::<S, 3, N>::from_element(zero);
+            for r in 0..3 {
+                let row = pa[r].eps.clone().unwrap_generic(Const::<N>, U1);
+                for j in 0..N {
+                    jac[(r, j)] = row[j];
+                }
+            }
+            let pb = place_b.r_wv
+                + place_b.r_wv_rot * bodies_b.points[k].in_vessel
+                + bodies_b.points[k].in_world;
+            let vel = Vector3::new(pb[0].v1, pb[1].v1, pb[2].v1);
+            let acc_g = Vector3::new(pb[0].v2, pb[1].v2, pb[2].v2 + S::from(g));
+            // M += m JᵀJ, h += m Jᵀ (a0 + g ẑ).
+            for i in 0..N {
+                let ji = Vector3::new(jac[(0, i)], jac[(1, i)], jac[(2, i)]);
+                bias[i] += ji.dot(&acc_g) * m;
+                for j in i..N {
+                    let jj = Vector3::new(jac[(0, j)], jac[(1, j)], jac[(2, j)]);
+                    mass_matrix[(i, j)] += ji.dot(&jj) * m;
+                }
+            }
+            kinetic += vel.dot(&vel) * (0.5 * m);
+            potential += pb[2].re * (m * g);
+            if k == M::PAYLOAD {
+                payload_jacobian = jac;
+            }
+        }
+
+        for (r, inertia) in inertias.iter().enumerate().take(M::ROTORS.min(MAX_ROTORS)) {
+            // Ω_j = vee(R_Vᵀ ∂R_V/∂q_j): the vessel's rotation cancels.
+            let ra = &bodies_a.rotors[r].in_vessel;
+            let r_re: Matrix3<S> = ra.map(|x| x.re);
+            let mut omega_jac = SMatrix::<S, 3, N>::from_element(zero);
+            for j in 0..N {
+                let d: Matrix3<S> = ra.map(|x| x.eps.clone().unwrap_generic(Const::<N>, U1)[j]);
+                let w = vee(&(r_re.transpose() * d));
+                for c in 0..3 {
+                    omega_jac[(c, j)] = w[c];
+                }
+            }
+            let rb = place_b.r_wv_rot * bodies_b.rotors[r].in_vessel;
+            let r0: Matrix3<S> = rb.map(|x| x.re);
+            let r1: Matrix3<S> = rb.map(|x| x.v1);
+            let r2: Matrix3<S> = rb.map(|x| x.v2);
+            let omega = vee(&(r0.transpose() * r1));
+            let alpha0 = vee(&(r0.transpose() * r2));
+            let i_omega = Vector3::new(
+                omega[0] * inertia[0],
+                omega[1] * inertia[1],
+                omega[2] * inertia[2],
+            );
+            let i_alpha = Vector3::new(
+                alpha0[0] * inertia[0],
+                alpha0[1] * inertia[1],
+                alpha0[2] * inertia[2],
+            );
+            let wrench = i_alpha + omega.cross(&i_omega);
+            for i in 0..N {
+                let oi = Vector3::new(omega_jac[(0, i)], omega_jac[(1, i)], omega_jac[(2, i)]);
+                bias[i] += oi.dot(&wrench);
+                for j in i..N {
+                    let oj =
+                        Vector3::new(omega_jac[(0, j)], omega_jac[(1, j)], omega_jac[(2, j)]);
+                    mass_matrix[(i, j)] += oi[0] * oj[0] * inertia[0]
+                        + oi[1] * oj[1] * inertia[1]
+                        + oi[2] * oj[2] * inertia[2];
+                }
+            }
+            kinetic += omega.dot(&i_omega) * 0.5;
+        }
+
+        for i in 0..N {
+            for j in 0..i {
+                mass_matrix[(i, j)] = mass_matrix[(j, i)];
+            }
+        }
+        InertialTerms {
+            mass_matrix,
+            bias,
+            payload_jacobian,
+            kinetic,
+            potential,
+        }
+    }
+
+    /// Friction part of `h` at `q̇`.
+    pub fn friction_force<S: DualNum<f64> + Copy>(
+        &self,
+        qd: &SVector<S, N>,
+        include_coulomb: bool,
+    ) -> SVector<S, N> {
+        SVector::from_fn(|i, _| {
+            let v = qd[i];
+            let mut f = v * self.friction.viscous[i];
+            let p = self.friction.coulomb[i];
+            if include_coulomb && p != 0.0 {
+                f += match self.friction.coulomb_law {
+                    CoulombLaw::Sign => {
+                        let r = v.re();
+                        S::from(if r > 0.0 {
+                            p
+                        } else if r < 0.0 {
+                            -p
+                        } else {
+                            0.0
+                        })
+                    }
+                    CoulombLaw::Tanh { velocity_scale } => (v / velocity_scale).tanh() * p,
+                };
+            }
+            f
+        })
+    }
+
+    /// Generalised force of the wind on the payload, from its Jacobian.
+    pub fn wind_force<S: DualNum<f64> + Copy>(
+        &self,
+        payload_jacobian: &SMatrix<S, 3, N>,
+        wind_velocity_m_s: [f64; 2],
+    ) -> SVector<S, N> {
+        let f = self.wind.force(wind_velocity_m_s);
+        SVector::from_fn(|i, _| {
+            let keep = match self.wind.load {
+                WindLoad::PointForce => true,
+                WindLoad::SwayOnly => M::COORDINATES[i].kind == CoordinateKind::SwingAngle
+                    && !M::COORDINATES[i].actuated,
+            };
+            if keep {
+                payload_jacobian[(0, i)] * f[0] + payload_jacobian[(1, i)] * f[1]
+            } else {
+                S::zero()
+            }
+        })
+    }
+
+    /// Generalised actuator force `τ = E(q) u + e0(q)`; `u` has one entry
+    /// per actuator.
+    pub fn generalized_input<S: DualNum<f64> + Copy>(
+        &self,
+        q: &SVector<S, N>,
+        vessel_pose: &[S; 6],
+        u: &[S],
+    ) -> SVector<S, N> {
+        let (e, e0) = self.model.input_map(q, vessel_pose);
+        let mut tau = e0;
+        for (k, uk) in u.iter().enumerate().take(M::ACTUATORS.len()) {
+            for i in 0..N {
+                tau[i] += e[(i, k)] * *uk;
+            }
+        }
+        tau
+    }
+
+    /// `q̈` over a generic scalar: `M⁻¹ (τ(u) − h − d)`. `None` if `M` is
+    /// not positive definite.
+    pub fn acceleration_generic<S: DualNum<f64> + Copy>(
+        &self,
+        q: &SVector<S, N>,
+        qd: &SVector<S, N>,
+        vessel: &[[S; 6]; 3],
+        u: &[S],
+        disturbance: &SVector<S, N>,
+        wind_velocity_m_s: [f64; 2],
+        include_coulomb: bool,
+    ) -> Option<SVector<S, N>> {
+        let terms = self.inertial_terms(q, qd, vessel);
+        let tau = self.generalized_input(q, &vessel[0], u);
+        let rhs = tau - terms.bias - self.friction_force(qd, include_coulomb)
+            + self.wind_force(&terms.payload_jacobian, wind_velocity_m_s)
+            - disturbance;
+        solve_spd(&terms.mass_matrix, &rhs)
+    }
+
+    /// `q̈` at a state: the right-hand side of the integrators.
+    pub fn acceleration(
+        &self,
+        t: f64,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        u: &[f64],
+        env: &Environment<N>,
+    ) -> Result<SVector<f64, N>, StepError> {
+        self.check_state(t, q, qd)?;
+        if !u.iter().all(|v| v.is_finite()) {
+            return Err(StepError::NonFinite { t, quantity: "input" });
+        }
+        let vessel = self.effective_vessel(t, &env.vessel)?;
+        let vessel = vessel_arrays(&vessel);
+        let qdd = self
+            .acceleration_generic(
+                q,
+                qd,
+                &vessel,
+                u,
+                &SVector::from(env.disturbance),
+                env.wind_velocity_m_s,
+                true,
+            )
+            .ok_or(StepError::SingularMassMatrix { t })?;
+        if !qdd.iter().all(|v| v.is_finite()) {
+            return Err(StepError::NonFinite { t, quantity: "acceleration" });
+        }
+        Ok(qdd)
+    }
+
+    /// Full evaluation for inspection (`cranetwin model eval`).
+    pub fn evaluate(
+        &self,
+        t: f64,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        u: &[f64],
+        env: &Environment<N>,
+    ) -> Result<Evaluation<N>, StepError> {
+        self.check_state(t, q, qd)?;
+        let vessel_state = self.effective_vessel(t, &env.vessel)?;
+        let vessel = vessel_arrays(&vessel_state);
+        let terms = self.inertial_terms(q, qd, &vessel);
+        let tau = self.generalized_input(q, &vessel[0], u);
+        let friction = self.friction_force(qd, true);
+        let wind = self.wind_force(&terms.payload_jacobian, env.wind_velocity_m_s);
+        let d = SVector::from(env.disturbance);
+        let bias = terms.bias + friction - wind + d;
+        let acceleration = solve_spd(&terms.mass_matrix, &(tau - bias))
+            .ok_or(StepError::SingularMassMatrix { t })?;
+        Ok(Evaluation {
+            mass_matrix: terms.mass_matrix,
+            bias,
+            bias_inertial: terms.bias,
+            bias_friction: friction,
+            wind_force: wind,
+            tau,
+            acceleration,
+            kinetic_energy_j: terms.kinetic,
+            potential_energy_j: terms.potential,
+            ground_sway_rad: self.ground_sway(q, &vessel_state),
+        })
+    }
+
+    /// Total mechanical energy `T + V` in the ground frame, J.
+    pub fn energy(&self, q: &SVector<f64, N>, qd: &SVector<f64, N>, vessel: &VesselState) -> f64 {
+        let terms = self.inertial_terms(q, qd, &vessel_arrays(vessel));
+        terms.kinetic + terms.potential
+    }
+
+    /// Payload sway in the ground frame, generalising (3.18): with `r̂` the
+    /// ground projection of the crane's radial axis, `t̂ = ẑ × r̂` and `Δp`
+    /// the rope vector from its upper end to the payload,
+    /// `δ1 = atan2(Δp·t̂, −Δp·ẑ)` (tangential) and `δ2 = asin(Δp·r̂ / |Δp|)`
+    /// (radial). The printed (3.18) divides by `Δp·ẑ`, which is negative for
+    /// a hanging payload; we divide by `−Δp·ẑ` so that `δ1` has the sign of
+    /// the displacement along `t̂`.
+    pub fn ground_sway(&self, q: &SVector<f64, N>, vessel: &VesselState) -> [f64; 2] {
+        let mut b = Bodies::<f64>::zeros();
+        self.model.kinematics(q, &mut b);
+        let p = vessel.pose.to_array();
+        let rot = rotation_zyx(p[3], p[4], p[5]);
+        let top = rot * b.suspension.in_vessel + b.suspension.in_world;
+        let payload = &b.points[M::PAYLOAD];
+        let bottom = rot * payload.in_vessel + payload.in_world;
+        let dp = bottom - top;
+        let radial = rot * b.radial_in_vessel;
+        let mut r_hat = Vector3::new(radial[0], radial[1], 0.0);
+        if r_hat.norm() < 1e-12 {
+            r_hat = Vector3::new(1.0, 0.0, 0.0);
+        }
+        r_hat.normalize_mut();
+        let t_hat = Vector3::z().cross(&r_hat);
+        let len = dp.norm();
+        let delta1 = dp.dot(&t_hat).atan2(-dp[2]);
+        let delta2 = if len > 0.0 {
+            (dp.dot(&r_hat) / len).clamp(-1.0, 1.0).asin()
+        } else {
+            0.0
+        };
+        [delta1, delta2]
+    }
+}
+
+/// `[pose, rate, acceleration]` as arrays.
+pub fn vessel_arrays(v: &VesselState) -> [[f64; 6]; 3] {
+    [
+        v.pose.to_array(),
+        v.rate.to_array(),
+        v.acceleration.to_array(),
+    ]
+}
+
+/// Axial vector of the skew-symmetric part of `w`.
+fn vee<S: DualNum<f64> + Copy>(w: &Matrix3<S>) -> Vector3<S> {
+    Vector3::new(
+        (w[(2, 1)] - w[(1, 2)]) * 0.5,
+        (w[(0, 2)] - w[(2, 0)]) * 0.5,
+        (w[(1, 0)] - w[(0, 1)]) * 0.5,
+    )
+}
+
+/// Solves `M x = b` for symmetric positive definite `M` by `LDLᵀ`, over any
+/// scalar; `None` if a pivot is not positive.
+pub fn solve_spd<S: DualNum<f64> + Copy, const N: usize>(
+    m: &SMatrix<S, N, N>,
+    b: &SVector<S, N>,
+) -> Option<SVector<S, N>> {
+    let mut l = SMatrix::<S, N, N>::from_element(S::zero());
+    let mut d = SVector::<S, N>::from_element(S::zero());
+    for j in 0..N {
+        let mut dj = m[(j, j)];
+        for k in 0..j {
+            dj -= l[(j, k)] * l[(j, k)] * d[k];
+        }
+        if !(dj.re() > 0.0) {
+            return None;
+        }
+        d[j] = dj;
+        let inv = dj.recip();
+        for i in (j + 1)..N {
+            let mut s = m[(i, j)];
+            for k in 0..j {
+                s -= l[(i, k)] * l[(j, k)] * d[k];
+            }
+            l[(i, j)] = s * inv;
+        }
+    }
+    let mut x = *b;
+    for i in 0..N {
+        for k in 0..i {
+            let lk = l[(i, k)];
+            let xk = x[k];
+            x[i] -= lk * xk;
+        }
+    }
+    for i in 0..N {
+        x[i] /= d[i];
+    }
+    for i in (0..N).rev() {
+        for k in (i + 1)..N {
+            let lk = l[(k, i)];
+            let xk = x[k];
+            x[i] -= lk * xk;
+        }
+    }
+    Some(x)
+}

@@ -1,0 +1,311 @@
+//! The vessel under the crane: a 6-DOF pose with its first and second time
+//! derivatives, and the motion sources that produce it.
+//!
+//! Frames: `W` is the ground (world) frame, right-handed with `x` forward
+//! (the vessel's heading at rest), `y` to port and `z` up, gravity along
+//! `-z`. `V` is the vessel frame fixed to the hull at the vessel's reference
+//! point. The pose places `V` in `W`:
+//!
+//! `p_W = r_WV + R_WV p_V`, with `r_WV = [surge, sway, heave]` and
+//! `R_WV = Rz(yaw) · Ry(pitch) · Rx(roll)`.
+//!
+//! With `yaw = 0` this is exactly the thesis's `T_G^B` of Sec. 3.3.2 and
+//! 3.4.2 (`Ry(ψ) Rx(φ)` plus heave `ζ`), so the thesis's roll `φ` is our
+//! `roll_rad`, its pitch `ψ` our `pitch_rad` and its heave `ζ` our
+//! `heave_m`. Rates are time derivatives of these coordinates (Euler-angle
+//! rates, not body rates), so synthetic seas can give them analytically.
+
+use nalgebra::{Matrix3, Vector3};
+use num_dual::{Dual2, DualNum};
+use serde::{Deserialize, Serialize};
+
+/// Six rigid-body coordinates of the vessel (or their rates, or their
+/// accelerations): translations in metres, rotations in radians.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Pose6 {
+    pub surge: f64,
+    pub sway: f64,
+    pub heave: f64,
+    pub roll: f64,
+    pub pitch: f64,
+    pub yaw: f64,
+}
+
+impl Pose6 {
+    /// Components in the order surge, sway, heave, roll, pitch, yaw.
+    pub fn to_array(&self) -> [f64; 6] {
+        [
+            self.surge, self.sway, self.heave, self.roll, self.pitch, self.yaw,
+        ]
+    }
+
+    pub fn from_array(a: [f64; 6]) -> Self {
+        Self {
+            surge: a[0],
+            sway: a[1],
+            heave: a[2],
+            roll: a[3],
+            pitch: a[4],
+            yaw: a[5],
+        }
+    }
+
+    pub fn is_zero(&self) -> bool {
+        self.to_array().iter().all(|v| *v == 0.0)
+    }
+
+    pub fn is_finite(&self) -> bool {
+        self.to_array().iter().all(|v| v.is_finite())
+    }
+}
+
+/// The vessel at one instant: pose, its rate and its acceleration.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct VesselState {
+    /// Surge, sway, heave in m; roll, pitch, yaw in rad.
+    pub pose: Pose6,
+    /// Time derivative of `pose` (m/s, rad/s).
+    pub rate: Pose6,
+    /// Second time derivative of `pose` (m/s², rad/s²).
+    pub acceleration: Pose6,
+}
+
+impl VesselState {
+    /// A vessel at rest at the origin.
+    pub const STILL: VesselState = VesselState {
+        pose: Pose6 {
+            surge: 0.0,
+            sway: 0.0,
+            heave: 0.0,
+            roll: 0.0,
+            pitch: 0.0,
+            yaw: 0.0,
+        },
+        rate: Pose6 {
+            surge: 0.0,
+            sway: 0.0,
+            heave: 0.0,
+            roll: 0.0,
+            pitch: 0.0,
+            yaw: 0.0,
+        },
+        acceleration: Pose6 {
+            surge: 0.0,
+            sway: 0.0,
+            heave: 0.0,
+            roll: 0.0,
+            pitch: 0.0,
+            yaw: 0.0,
+        },
+    };
+
+    pub fn is_still(&self) -> bool {
+        self.pose.is_zero() && self.rate.is_zero() && self.acceleration.is_zero()
+    }
+
+    pub fn is_finite(&self) -> bool {
+        self.pose.is_finite() && self.rate.is_finite() && self.acceleration.is_finite()
+    }
+
+    /// Keeps only the motion in the vessel's transverse plane (sway, heave,
+    /// roll), the plane in which the 2-D models of the thesis move.
+    pub fn transverse_plane(&self) -> VesselState {
+        let keep = |p: &Pose6| Pose6 {
+            surge: 0.0,
+            sway: p.sway,
+            heave: p.heave,
+            roll: p.roll,
+            pitch: 0.0,
+            yaw: 0.0,
+        };
+        VesselState {
+            pose: keep(&self.pose),
+            rate: keep(&self.rate),
+            acceleration: keep(&self.acceleration),
+        }
+    }
+}
+
+/// The vessel pose as numbers of a generic scalar type, ready to place
+/// vessel-frame points in the world.
+#[derive(Debug, Clone, Copy)]
+pub struct Placement<S> {
+    pub r_wv: Vector3<S>,
+    pub r_wv_rot: Matrix3<S>,
+}
+
+/// `Rz(yaw) Ry(pitch) Rx(roll)` in a generic scalar.
+pub fn rotation_zyx<S: DualNum<f64> + Copy>(roll: S, pitch: S, yaw: S) -> Matrix3<S> {
+    let (sr, cr) = roll.sin_cos();
+    let (sp, cp) = pitch.sin_cos();
+    let (sy, cy) = yaw.sin_cos();
+    Matrix3::new(
+        cy * cp,
+        cy * sp * sr - sy * cr,
+        cy * sp * cr + sy * sr,
+        sy * cp,
+        sy * sp * sr + cy * cr,
+        sy * sp * cr - cy * sr,
+        -sp,
+        cp * sr,
+        cp * cr,
+    )
+}
+
+impl<S: DualNum<f64> + Copy> Placement<S> {
+    /// Placement at the instant, as constants of the scalar type.
+    pub fn at_instant(pose: &[S; 6]) -> Self {
+        Placement {
+            r_wv: Vector3::new(pose[0], pose[1], pose[2]),
+            r_wv_rot: rotation_zyx(pose[3], pose[4], pose[5]),
+        }
+    }
+}
+
+/// The pose as second-order jets along time: value, first and second
+/// derivative. Evaluating the kinematics on these gives velocities and
+/// accelerations of every point.
+pub fn pose_jets<S: DualNum<f64> + Copy>(
+    pose: &[S; 6],
+    rate: &[S; 6],
+    acceleration: &[S; 6],
+) -> [Dual2<S, f64>; 6] {
+    std::array::from_fn(|i| Dual2::new(pose[i], rate[i], acceleration[i]))
+}
+
+/// A source of vessel motion: anything that can say the vessel state at a
+/// time.
+pub trait VesselMotion {
+    fn state_at(&self, t: f64) -> VesselState;
+}
+
+/// A vessel that does not move (quay, laboratory floor).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StillVessel;
+
+impl VesselMotion for StillVessel {
+    fn state_at(&self, _t: f64) -> VesselState {
+        VesselState::STILL
+    }
+}
+
+/// One sinusoid `a sin(ω t + φ0)` of a coordinate.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sinusoid {
+    /// Amplitude, m or rad.
+    pub amplitude: f64,
+    /// Angular frequency, rad/s.
+    pub angular_frequency_rad_s: f64,
+    /// Phase at t = 0, rad.
+    #[serde(default)]
+    pub phase_rad: f64,
+}
+
+impl Sinusoid {
+    pub fn new(amplitude: f64, angular_frequency_rad_s: f64, phase_rad: f64) -> Self {
+        Self {
+            amplitude,
+            angular_frequency_rad_s,
+            phase_rad,
+        }
+    }
+
+    /// Value, first and second derivative at `t`.
+    pub fn eval(&self, t: f64) -> (f64, f64, f64) {
+        let w = self.angular_frequency_rad_s;
+        let (s, c) = (w * t + self.phase_rad).sin_cos();
+        (
+            self.amplitude * s,
+            self.amplitude * w * c,
+            -self.amplitude * w * w * s,
+        )
+    }
+}
+
+/// Regular waves: a sum of sinusoids per coordinate, as the thesis drives
+/// its cranes (`ζ = 0.02 sin 1.25t`, `φ = 7° cos t`, …).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RegularWaves {
+    pub surge: Vec<Sinusoid>,
+    pub sway: Vec<Sinusoid>,
+    pub heave: Vec<Sinusoid>,
+    pub roll: Vec<Sinusoid>,
+    pub pitch: Vec<Sinusoid>,
+    pub yaw: Vec<Sinusoid>,
+}
+
+impl RegularWaves {
+    fn channels(&self) -> [&[Sinusoid]; 6] {
+        [
+            &self.surge,
+            &self.sway,
+            &self.heave,
+            &self.roll,
+            &self.pitch,
+            &self.yaw,
+        ]
+    }
+
+    /// The thesis's chapter-6 sea: `ζ = 0.02 sin 1.25t`, `φ = ψ = 0.01 sin 1.25t`.
+    pub fn thesis_chapter6_boom() -> Self {
+        RegularWaves {
+            heave: vec![Sinusoid::new(0.02, 1.25, 0.0)],
+            roll: vec![Sinusoid::new(0.01, 1.25, 0.0)],
+            pitch: vec![Sinusoid::new(0.01, 1.25, 0.0)],
+            ..Default::default()
+        }
+    }
+}
+
+impl VesselMotion for RegularWaves {
+    fn state_at(&self, t: f64) -> VesselState {
+        let mut p = [0.0; 6];
+        let mut v = [0.0; 6];
+        let mut a = [0.0; 6];
+        for (i, channel) in self.channels().iter().enumerate() {
+            for s in channel.iter() {
+                let (x, xd, xdd) = s.eval(t);
+                p[i] += x;
+                v[i] += xd;
+                a[i] += xdd;
+            }
+        }
+        VesselState {
+            pose: Pose6::from_array(p),
+            rate: Pose6::from_array(v),
+            acceleration: Pose6::from_array(a),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotation_matches_thesis_t_g_b_for_zero_yaw() {
+        // T_G^B of Sec. 3.4.2, written out as printed.
+        let (phi, psi) = (0.3_f64, -0.2_f64);
+        let (sf, cf) = phi.sin_cos();
+        let (sp, cp) = psi.sin_cos();
+        let printed = Matrix3::new(cp, sp * sf, sp * cf, 0.0, cf, -sf, -sp, cp * sf, cp * cf);
+        let r = rotation_zyx(phi, psi, 0.0);
+        assert!((r - printed).norm() < 1e-15);
+    }
+
+    #[test]
+    fn sinusoid_derivatives_match_finite_differences() {
+        let s = Sinusoid::new(0.7, 1.3, 0.4);
+        let h = 1e-5;
+        let (x0, v0, a0) = s.eval(2.0);
+        let (xp, vp, _) = s.eval(2.0 + h);
+        let (xm, vm, _) = s.eval(2.0 - h);
+        assert!(((xp - xm) / (2.0 * h) - v0).abs() < 1e-8);
+        assert!(((vp - vm) / (2.0 * h) - a0).abs() < 1e-8);
+        assert!((x0 - 0.7 * (1.3f64 * 2.0 + 0.4).sin()).abs() < 1e-15);
+    }
+}

@@ -8,6 +8,7 @@
 //! Units are SI and angles radians throughout.
 
 pub mod error;
+pub mod exercise;
 pub mod forces;
 pub mod integrate;
 pub mod linearize;

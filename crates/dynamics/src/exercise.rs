@@ -12,14 +12,15 @@ use nalgebra::SVector;
 
 use crate::integrate::State;
 use crate::model::*;
-use crate::vessel::{RegularWaves, StillVessel, VesselMotion, VesselState};
+use crate::vessel::{RegularWaves, StillVessel, VesselMotion};
 use crate::CraneModel;
 
-/// The exercise sea for a model (still for fixed-base models).
-pub fn exercise_vessel<M: CraneModel<N>, const N: usize>(t: f64) -> VesselState {
+/// The exercise sea for a model: the chapter-6 sea, or none for
+/// fixed-base models. Build it once; evaluating it does not allocate.
+pub fn exercise_sea<M: CraneModel<N>, const N: usize>() -> Box<dyn VesselMotion + Send + Sync> {
     match M::VESSEL {
-        VesselCoupling::FixedBase => StillVessel.state_at(t),
-        _ => RegularWaves::thesis_chapter6_boom().state_at(t),
+        VesselCoupling::FixedBase => Box::new(StillVessel),
+        _ => Box::new(RegularWaves::thesis_chapter6_boom()),
     }
 }
 

@@ -192,20 +192,23 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         let masses = self.model.point_masses();
         let inertias = self.model.rotor_inertias();
 
-        // Pass A: Jacobians at the instant (vessel pose as constants).
-        let place = Placement::at_instant(&vessel[0]);
-        let rot_a: Matrix3<Jet<S, N>> = place.r_wv_rot.map(Jet::from_re);
-        let q_a: SVector<Jet<S, N>, N> = SVector::from_fn(|i, _| Jet::from_re(q[i]).derivative(i));
-        let mut bodies_a = Bodies::<Jet<S, N>>::zeros();
-        self.model.kinematics(&q_a, &mut bodies_a);
-
-        // Pass B: second derivative along (q + s q̇, t + s).
+        // Pass B first: second derivative along (q + s q̇, t + s). Its real
+        // part also gives the vessel placement at the instant for pass A.
         let jets = pose_jets(&vessel[0], &vessel[1], &vessel[2]);
-        let place_b = Placement::at_instant(&jets);
+        // The vessel arrays are constants of S (no derivative parts), so an
+        // angle whose value, rate and acceleration are zero vanishes.
+        let still = |i: usize| (0..3).all(|k| vessel[k][i].re() == 0.0);
+        let place_b = Placement::at_instant_masked(&jets, [still(3), still(4), still(5)]);
+        let rot: Matrix3<S> = place_b.r_wv_rot.map(|x| x.re);
         let q_b: SVector<Dual2<S, f64>, N> =
             SVector::from_fn(|i, _| Dual2::new(q[i], qd[i], zero));
         let mut bodies_b = Bodies::<Dual2<S, f64>>::zeros();
         self.model.kinematics(&q_b, &mut bodies_b);
+
+        // Pass A: Jacobians in the vessel frame at the instant.
+        let q_a: SVector<Jet<S, N>, N> = SVector::from_fn(|i, _| Jet::from_re(q[i]).derivative(i));
+        let mut bodies_a = Bodies::<Jet<S, N>>::zeros();
+        self.model.kinematics(&q_a, &mut bodies_a);
 
         let mut mass_matrix = SMatrix::<S, N, N>::from_element(zero);
         let mut bias = SVector::<S, N>::from_element(zero);
@@ -215,14 +218,10 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
 
         for k in 0..M::POINTS {
             let m = masses[k];
-            let pa = rot_a * bodies_a.points[k].in_vessel + bodies_a.points[k].in_world;
-            let mut jac = SMatrix::<S, 3, N>::from_element(zero);
-            for r in 0..3 {
-                let row = pa[r].eps.clone().unwrap_generic(Const::<N>, U1);
-                for j in 0..N {
-                    jac[(r, j)] = row[j];
-                }
-            }
+            // J_W = R_WV ∂p_V/∂q + ∂p_world/∂q.
+            let jv = eps_rows::<S, N>(&bodies_a.points[k].in_vessel);
+            let jw = eps_rows::<S, N>(&bodies_a.points[k].in_world);
+            let jac: SMatrix<S, 3, N> = rot * jv + jw;
             let pb = place_b.r_wv
                 + place_b.r_wv_rot * bodies_b.points[k].in_vessel
                 + bodies_b.points[k].in_world;
@@ -244,24 +243,47 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
             }
         }
 
+        // The vessel's body angular velocity and acceleration (frame V).
+        let (omega_v, alpha_v) = if M::ROTORS > 0 {
+            let rv = &place_b.r_wv_rot;
+            let v0: Matrix3<S> = rv.map(|x| x.re);
+            let v1: Matrix3<S> = rv.map(|x| x.v1);
+            let v2: Matrix3<S> = rv.map(|x| x.v2);
+            (vee_of_transpose_product(&v0, &v1), vee_of_transpose_product(&v0, &v2))
+        } else {
+            (Vector3::from_element(zero), Vector3::from_element(zero))
+        };
         for (r, inertia) in inertias.iter().enumerate().take(M::ROTORS.min(MAX_ROTORS)) {
             // Ω_j = vee(R_Vᵀ ∂R_V/∂q_j): the vessel's rotation cancels.
             let ra = &bodies_a.rotors[r].in_vessel;
             let r_re: Matrix3<S> = ra.map(|x| x.re);
+            let mut d: [Matrix3<S>; N] = [Matrix3::from_element(zero); N];
+            for a in 0..3 {
+                for b in 0..3 {
+                    let e = ra[(a, b)].eps.clone().unwrap_generic(Const::<N>, U1);
+                    for j in 0..N {
+                        d[j][(a, b)] = e[j];
+                    }
+                }
+            }
             let mut omega_jac = SMatrix::<S, 3, N>::from_element(zero);
             for j in 0..N {
-                let d: Matrix3<S> = ra.map(|x| x.eps.clone().unwrap_generic(Const::<N>, U1)[j]);
-                let w = vee(&(r_re.transpose() * d));
+                let w = vee_of_transpose_product(&r_re, &d[j]);
                 for c in 0..3 {
                     omega_jac[(c, j)] = w[c];
                 }
             }
-            let rb = place_b.r_wv_rot * bodies_b.rotors[r].in_vessel;
+            // Body rates of R_W = R_WV R_V without forming the product:
+            // ω = R_Vᵀ ω_V + vee(R_Vᵀ Ṙ_V),
+            // α0 = R_Vᵀ α_V + Ṙ_Vᵀ ω_V + vee(skew(R_Vᵀ R̈_V)).
+            let rb = &bodies_b.rotors[r].in_vessel;
             let r0: Matrix3<S> = rb.map(|x| x.re);
             let r1: Matrix3<S> = rb.map(|x| x.v1);
             let r2: Matrix3<S> = rb.map(|x| x.v2);
-            let omega = vee(&(r0.transpose() * r1));
-            let alpha0 = vee(&(r0.transpose() * r2));
+            let omega = r0.tr_mul(&omega_v) + vee_of_transpose_product(&r0, &r1);
+            let alpha0 = r0.tr_mul(&alpha_v)
+                + r1.tr_mul(&omega_v)
+                + vee_of_transpose_product(&r0, &r2);
             let i_omega = Vector3::new(
                 omega[0] * inertia[0],
                 omega[1] * inertia[1],
@@ -504,12 +526,28 @@ pub fn vessel_arrays(v: &VesselState) -> [[f64; 6]; 3] {
     ]
 }
 
-/// Axial vector of the skew-symmetric part of `w`.
-fn vee<S: DualNum<f64> + Copy>(w: &Matrix3<S>) -> Vector3<S> {
+/// The derivative parts of a vector of jets as a `3 × N` matrix.
+fn eps_rows<S: DualNum<f64> + Copy, const N: usize>(
+    v: &Vector3<DualVec<S, f64, Const<N>>>,
+) -> SMatrix<S, 3, N> {
+    let mut out = SMatrix::<S, 3, N>::from_element(S::zero());
+    for r in 0..3 {
+        let e = v[r].eps.clone().unwrap_generic(Const::<N>, U1);
+        for j in 0..N {
+            out[(r, j)] = e[j];
+        }
+    }
+    out
+}
+
+/// Axial vector of the skew-symmetric part of `Aᵀ B`, without forming the
+/// whole product (only its off-diagonal differences are needed).
+fn vee_of_transpose_product<S: DualNum<f64> + Copy>(a: &Matrix3<S>, b: &Matrix3<S>) -> Vector3<S> {
+    let w = |i: usize, j: usize| a[(0, i)] * b[(0, j)] + a[(1, i)] * b[(1, j)] + a[(2, i)] * b[(2, j)];
     Vector3::new(
-        (w[(2, 1)] - w[(1, 2)]) * 0.5,
-        (w[(0, 2)] - w[(2, 0)]) * 0.5,
-        (w[(1, 0)] - w[(0, 1)]) * 0.5,
+        (w(2, 1) - w(1, 2)) * 0.5,
+        (w(0, 2) - w(2, 0)) * 0.5,
+        (w(1, 0) - w(0, 1)) * 0.5,
     )
 }
 

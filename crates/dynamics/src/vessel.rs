@@ -138,9 +138,23 @@ pub struct Placement<S> {
 
 /// `Rz(yaw) Ry(pitch) Rx(roll)` in a generic scalar.
 pub fn rotation_zyx<S: DualNum<f64> + Copy>(roll: S, pitch: S, yaw: S) -> Matrix3<S> {
-    let (sr, cr) = roll.sin_cos();
-    let (sp, cp) = pitch.sin_cos();
-    let (sy, cy) = yaw.sin_cos();
+    rotation_zyx_masked(roll, pitch, yaw, [false; 3])
+}
+
+/// `Rz(yaw) Ry(pitch) Rx(roll)`, taking the angles flagged in `zero` as
+/// identically zero (no sin/cos): yaw in every thesis case, pitch for the
+/// planar models. The caller must know the angle and all its derivatives
+/// vanish — num-dual compares only real parts.
+pub fn rotation_zyx_masked<S: DualNum<f64> + Copy>(
+    roll: S,
+    pitch: S,
+    yaw: S,
+    zero: [bool; 3],
+) -> Matrix3<S> {
+    let sc = |a: S, z: bool| if z { (S::zero(), S::one()) } else { a.sin_cos() };
+    let (sr, cr) = sc(roll, zero[0]);
+    let (sp, cp) = sc(pitch, zero[1]);
+    let (sy, cy) = sc(yaw, zero[2]);
     Matrix3::new(
         cy * cp,
         cy * sp * sr - sy * cr,
@@ -155,11 +169,17 @@ pub fn rotation_zyx<S: DualNum<f64> + Copy>(roll: S, pitch: S, yaw: S) -> Matrix
 }
 
 impl<S: DualNum<f64> + Copy> Placement<S> {
-    /// Placement at the instant, as constants of the scalar type.
+    /// Placement from the pose.
     pub fn at_instant(pose: &[S; 6]) -> Self {
+        Self::at_instant_masked(pose, [false; 3])
+    }
+
+    /// Placement with the rotations flagged in `zero` known to vanish
+    /// identically (see [`rotation_zyx_masked`]).
+    pub fn at_instant_masked(pose: &[S; 6], zero: [bool; 3]) -> Self {
         Placement {
             r_wv: Vector3::new(pose[0], pose[1], pose[2]),
-            r_wv_rot: rotation_zyx(pose[3], pose[4], pose[5]),
+            r_wv_rot: rotation_zyx_masked(pose[3], pose[4], pose[5], zero),
         }
     }
 }

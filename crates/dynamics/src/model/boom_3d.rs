@@ -20,11 +20,11 @@
 //! axisymmetric tower, and are not given by the thesis for the boom. On a
 //! still vessel this is exactly the printed model.
 
-use nalgebra::{SVector, Vector3};
+use nalgebra::{Matrix3, SVector, Vector3};
 use num_dual::DualNum;
 use serde::{Deserialize, Serialize};
 
-use super::{coord, finite, non_negative, positive, rot_y, rot_z, v3, Actuator, Bodies};
+use super::{coord, finite, non_negative, positive, rot_z, v3, Actuator, Bodies};
 use super::{Coordinate, CoordinateKind, CraneModel, VesselCoupling, MAX_POINTS, MAX_ROTORS};
 use crate::error::ParamError;
 
@@ -149,10 +149,11 @@ impl CraneModel<5> for BoomCrane3dParams {
             -(c1 * c2),
         );
         out.points[0].in_vessel = tip + rope.map(|c| c * l);
-        let tower = rot_z(alpha);
-        out.rotors[0].in_vessel = tower;
-        // Boom frame: x along the boom, y the luff axis; Ry(−β) x̂ = [cβ, 0, sβ].
-        out.rotors[1].in_vessel = tower * rot_y(-beta);
+        out.rotors[0].in_vessel = rot_z(alpha);
+        // Boom frame Rz(α) Ry(−β): x along the boom, y the luff axis.
+        let z = S::zero();
+        out.rotors[1].in_vessel =
+            Matrix3::new(ca * cb, -sa, -(ca * sb), sa * cb, ca, -(sa * sb), sb, z, cb);
         out.suspension.in_vessel = tip;
         out.radial_in_vessel = boom_dir;
     }

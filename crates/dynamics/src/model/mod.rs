@@ -216,13 +216,6 @@ pub(crate) fn rot_z<S: DualNum<f64> + Copy>(a: S) -> Matrix3<S> {
     Matrix3::new(c, -s, z, s, c, z, z, z, o)
 }
 
-/// Rotation about the `y` axis.
-pub(crate) fn rot_y<S: DualNum<f64> + Copy>(a: S) -> Matrix3<S> {
-    let (s, c) = a.sin_cos();
-    let (o, z) = (S::one(), S::zero());
-    Matrix3::new(c, z, s, z, o, z, -s, z, c)
-}
-
 pub(crate) fn v3<S: Copy>(x: S, y: S, z: S) -> Vector3<S> {
     Vector3::new(x, y, z)
 }

@@ -1,1 +1,21 @@
-fn main(){}
+//! `cranetwin`: digital twins of cranes on moving vessels.
+//!
+//! Today the binary inspects plants (`model eval`, `model linearize`,
+//! `model describe`) and benchmarks the dynamics engine (`bench engine`).
+
+mod bench;
+mod cli;
+mod model_cmd;
+
+use clap::Parser;
+
+fn main() -> std::process::ExitCode {
+    let cli = cli::Cli::parse();
+    match cli::run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("cranetwin: {e:#}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}

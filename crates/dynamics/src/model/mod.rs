@@ -140,6 +140,8 @@ pub trait CraneModel<const N: usize>: Clone + Send + Sync + 'static {
     const KIND: &'static str;
     /// The generalised coordinates, actuated ones first.
     const COORDINATES: [Coordinate; N];
+    /// `COORDINATES` as a slice, for run-time dispatch.
+    const COORDINATES_SLICE: [Coordinate; N] = Self::COORDINATES;
     /// The actuator inputs `u`; the generalised force is `τ = E(q) u + e0(q)`.
     const ACTUATORS: &'static [Actuator];
     /// How the vessel moves this model.

@@ -1,0 +1,109 @@
+//! Command-line interface: argument parsing and dispatch.
+
+use std::fs::File;
+use std::io::{self, BufReader, Read, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+
+use crate::{bench, model_cmd};
+
+#[derive(Debug, Parser)]
+#[command(name = "cranetwin", version, about = "Digital twins of cranes on moving vessels")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Inspect a crane model's equations of motion.
+    #[command(subcommand)]
+    Model(ModelCommand),
+    /// Measure speed.
+    #[command(subcommand)]
+    Bench(BenchCommand),
+}
+
+#[derive(Debug, Subcommand)]
+pub enum ModelCommand {
+    /// Read a JSON array of states and write it back with M (row-major), h,
+    /// q̈ and the energies added to each element.
+    Eval {
+        /// Read from this file instead of standard input.
+        #[arg(long)]
+        input: Option<PathBuf>,
+    },
+    /// Read a JSON operating point and print the linear model A, B, D.
+    Linearize {
+        /// Read from this file instead of standard input.
+        #[arg(long)]
+        input: Option<PathBuf>,
+    },
+    /// Print a model's coordinates, actuators and thesis parameters (every
+    /// model if no kind is given).
+    Describe {
+        /// Model kind, e.g. boom_3d.
+        kind: Option<String>,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// Simulate a model under its documented exercise input with RK4 and
+    /// print ns per right-hand side, ns per step and the real-time factor.
+    Engine {
+        /// Model kind, e.g. boom_3d.
+        #[arg(long, default_value = "boom_3d")]
+        model: String,
+        /// Simulated duration, s.
+        #[arg(long, default_value_t = 60.0)]
+        seconds: f64,
+        /// RK4 step, s.
+        #[arg(long, default_value_t = 1e-3)]
+        dt: f64,
+    },
+}
+
+fn read_input(path: Option<PathBuf>) -> anyhow::Result<String> {
+    let mut s = String::new();
+    match path {
+        Some(p) => BufReader::new(File::open(&p).with_context(|| format!("opening {}", p.display()))?)
+            .read_to_string(&mut s)
+            .with_context(|| format!("reading {}", p.display()))?,
+        None => io::stdin().read_to_string(&mut s).context("reading standard input")?,
+    };
+    Ok(s)
+}
+
+pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    let stdout = io::stdout();
+    let mut out = stdout.lock();
+    match cli.command {
+        Command::Model(ModelCommand::Eval { input }) => {
+            let text = read_input(input)?;
+            let (doc, failures) = model_cmd::eval(&text)?;
+            writeln!(out, "{}", serde_json::to_string_pretty(&doc)?)?;
+            if failures > 0 {
+                eprintln!("cranetwin: {failures} element(s) could not be evaluated; see their \"error\"");
+                return Ok(ExitCode::from(1));
+            }
+        }
+        Command::Model(ModelCommand::Linearize { input }) => {
+            let text = read_input(input)?;
+            let doc = model_cmd::linearize(&text)?;
+            writeln!(out, "{}", serde_json::to_string_pretty(&doc)?)?;
+        }
+        Command::Model(ModelCommand::Describe { kind }) => {
+            let doc = model_cmd::describe(kind.as_deref())?;
+            writeln!(out, "{}", serde_json::to_string_pretty(&doc)?)?;
+        }
+        Command::Bench(BenchCommand::Engine { model, seconds, dt }) => {
+            let report = bench::engine(&model, seconds, dt)?;
+            writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -7,7 +7,10 @@ fn main() {
     let p = Plant::new(BoomCrane3dParams::default()).unwrap();
     let mut s = p.model.exercise_initial();
     let h = 1e-3;
-    let n: usize = std::env::var("N").ok().and_then(|v| v.parse().ok()).unwrap_or(60_000);
+    let n: usize = std::env::var("N")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(60_000);
     let t0 = Instant::now();
     let mut u = [0.0; 3];
     let sea = exercise_sea::<BoomCrane3dParams, 5>();

@@ -58,13 +58,19 @@ impl<const N: usize> Friction<N> {
             if !(self.viscous[i].is_finite() && self.viscous[i] >= 0.0) {
                 return Err(ParamError::new(
                     format!("friction.viscous[{i}]"),
-                    format!("must be a non-negative finite number, got {}", self.viscous[i]),
+                    format!(
+                        "must be a non-negative finite number, got {}",
+                        self.viscous[i]
+                    ),
                 ));
             }
             if !(self.coulomb[i].is_finite() && self.coulomb[i] >= 0.0) {
                 return Err(ParamError::new(
                     format!("friction.coulomb[{i}]"),
-                    format!("must be a non-negative finite number, got {}", self.coulomb[i]),
+                    format!(
+                        "must be a non-negative finite number, got {}",
+                        self.coulomb[i]
+                    ),
                 ));
             }
         }

@@ -19,7 +19,7 @@ use num_dual::Dual64;
 
 use crate::error::StepError;
 use crate::model::CraneModel;
-use crate::plant::{vessel_arrays, Plant};
+use crate::plant::{vessel_arrays, External, Plant};
 use crate::vessel::VesselState;
 
 /// Where to linearise.
@@ -44,6 +44,14 @@ pub struct Linearization {
     pub f0: DVector<f64>,
 }
 
+/// `(q̇, q̈)` values and their derivatives along the seeded direction.
+type Directional<const N: usize> = (
+    SVector<f64, N>,
+    SVector<f64, N>,
+    SVector<f64, N>,
+    SVector<f64, N>,
+);
+
 /// Evaluates `f` with one dual direction seeded: `k < 2N` a state, then the
 /// inputs, then the disturbances.
 fn directional<M: CraneModel<N>, const N: usize>(
@@ -51,7 +59,7 @@ fn directional<M: CraneModel<N>, const N: usize>(
     op: &OperatingPoint<N>,
     vessel: &[[f64; 6]; 3],
     k: Option<usize>,
-) -> Result<(SVector<f64, N>, SVector<f64, N>, SVector<f64, N>, SVector<f64, N>), StepError> {
+) -> Result<Directional<N>, StepError> {
     let m = plant.inputs();
     let seed = |idx: usize, v: f64| {
         if k == Some(idx) {
@@ -65,8 +73,13 @@ fn directional<M: CraneModel<N>, const N: usize>(
     let u: Vec<Dual64> = (0..m).map(|i| seed(2 * N + i, op.u[i])).collect();
     let d: SVector<Dual64, N> = SVector::from_fn(|i, _| seed(2 * N + m + i, 0.0));
     let vd = vessel.map(|row| row.map(Dual64::from_re));
+    let ext = External {
+        vessel: vd,
+        disturbance: d,
+        wind_velocity_m_s: op.wind_velocity_m_s,
+    };
     let qdd = plant
-        .acceleration_generic(&q, &qd, &vd, &u, &d, op.wind_velocity_m_s, false)
+        .acceleration_generic(&q, &qd, &u, &ext, false)
         .ok_or(StepError::SingularMassMatrix { t: 0.0 })?;
     Ok((
         qd.map(|x| x.re),
@@ -119,7 +132,12 @@ pub fn jacobian<M: CraneModel<N>, const N: usize>(
             }
         }
     }
-    if !(a.iter().chain(b.iter()).chain(d.iter()).all(|v| v.is_finite())) {
+    if !(a
+        .iter()
+        .chain(b.iter())
+        .chain(d.iter())
+        .all(|v| v.is_finite()))
+    {
         return Err(StepError::NonFinite {
             t: 0.0,
             quantity: "linearisation",

@@ -60,6 +60,16 @@ impl<const N: usize> Environment<N> {
     }
 }
 
+/// The environment over a generic scalar: vessel `[pose, rate,
+/// acceleration]` (order of [`crate::vessel::Pose6::to_array`]),
+/// disturbance, and the horizontal wind.
+#[derive(Debug, Clone, Copy)]
+pub struct External<S, const N: usize> {
+    pub vessel: [[S; 6]; 3],
+    pub disturbance: SVector<S, N>,
+    pub wind_velocity_m_s: [f64; 2],
+}
+
 /// Mass matrix, inertial-and-gravity bias and energies, in a generic scalar.
 #[derive(Debug, Clone, Copy)]
 pub struct InertialTerms<S, const N: usize> {
@@ -110,7 +120,11 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         Self::with_forces(model, Friction::none(), WindDrag::default())
     }
 
-    pub fn with_forces(model: M, friction: Friction<N>, wind: WindDrag) -> Result<Self, ParamError> {
+    pub fn with_forces(
+        model: M,
+        friction: Friction<N>,
+        wind: WindDrag,
+    ) -> Result<Self, ParamError> {
         model.validate().map_err(|e| e.within("params"))?;
         friction.validate()?;
         wind.validate()?;
@@ -136,7 +150,10 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
             return Err(StepError::NonFinite { t, quantity: "q" });
         }
         if !qd.iter().all(|v| v.is_finite()) {
-            return Err(StepError::NonFinite { t, quantity: "q_dot" });
+            return Err(StepError::NonFinite {
+                t,
+                quantity: "q_dot",
+            });
         }
         for (i, c) in M::COORDINATES.iter().enumerate() {
             match c.kind {
@@ -166,7 +183,10 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     /// The vessel motion this model feels (see [`VesselCoupling`]).
     pub fn effective_vessel(&self, t: f64, vessel: &VesselState) -> Result<VesselState, StepError> {
         if !vessel.is_finite() {
-            return Err(StepError::NonFinite { t, quantity: "vessel state" });
+            return Err(StepError::NonFinite {
+                t,
+                quantity: "vessel state",
+            });
         }
         match M::VESSEL {
             VesselCoupling::Full => Ok(*vessel),
@@ -200,8 +220,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         let still = |i: usize| (0..3).all(|k| vessel[k][i].re() == 0.0);
         let place_b = Placement::at_instant_masked(&jets, [still(3), still(4), still(5)]);
         let rot: Matrix3<S> = place_b.r_wv_rot.map(|x| x.re);
-        let q_b: SVector<Dual2<S, f64>, N> =
-            SVector::from_fn(|i, _| Dual2::new(q[i], qd[i], zero));
+        let q_b: SVector<Dual2<S, f64>, N> = SVector::from_fn(|i, _| Dual2::new(q[i], qd[i], zero));
         let mut bodies_b = Bodies::<Dual2<S, f64>>::zeros();
         self.model.kinematics(&q_b, &mut bodies_b);
 
@@ -216,8 +235,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         let mut kinetic = zero;
         let mut potential = zero;
 
-        for k in 0..M::POINTS {
-            let m = masses[k];
+        for (k, &m) in masses.iter().enumerate().take(M::POINTS) {
             // J_W = R_WV ∂p_V/∂q + ∂p_world/∂q.
             let jv = eps_rows::<S, N>(&bodies_a.points[k].in_vessel);
             let jw = eps_rows::<S, N>(&bodies_a.points[k].in_world);
@@ -249,7 +267,10 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
             let v0: Matrix3<S> = rv.map(|x| x.re);
             let v1: Matrix3<S> = rv.map(|x| x.v1);
             let v2: Matrix3<S> = rv.map(|x| x.v2);
-            (vee_of_transpose_product(&v0, &v1), vee_of_transpose_product(&v0, &v2))
+            (
+                vee_of_transpose_product(&v0, &v1),
+                vee_of_transpose_product(&v0, &v2),
+            )
         } else {
             (Vector3::from_element(zero), Vector3::from_element(zero))
         };
@@ -260,7 +281,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
             let mut d: [Matrix3<S>; N] = [Matrix3::from_element(zero); N];
             for a in 0..3 {
                 for b in 0..3 {
-                    let e = ra[(a, b)].eps.clone().unwrap_generic(Const::<N>, U1);
+                    let e = ra[(a, b)].eps.unwrap_generic(Const::<N>, U1);
                     for j in 0..N {
                         d[j][(a, b)] = e[j];
                     }
@@ -281,9 +302,8 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
             let r1: Matrix3<S> = rb.map(|x| x.v1);
             let r2: Matrix3<S> = rb.map(|x| x.v2);
             let omega = r0.tr_mul(&omega_v) + vee_of_transpose_product(&r0, &r1);
-            let alpha0 = r0.tr_mul(&alpha_v)
-                + r1.tr_mul(&omega_v)
-                + vee_of_transpose_product(&r0, &r2);
+            let alpha0 =
+                r0.tr_mul(&alpha_v) + r1.tr_mul(&omega_v) + vee_of_transpose_product(&r0, &r2);
             let i_omega = Vector3::new(
                 omega[0] * inertia[0],
                 omega[1] * inertia[1],
@@ -299,8 +319,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
                 let oi = Vector3::new(omega_jac[(0, i)], omega_jac[(1, i)], omega_jac[(2, i)]);
                 bias[i] += oi.dot(&wrench);
                 for j in i..N {
-                    let oj =
-                        Vector3::new(omega_jac[(0, j)], omega_jac[(1, j)], omega_jac[(2, j)]);
+                    let oj = Vector3::new(omega_jac[(0, j)], omega_jac[(1, j)], omega_jac[(2, j)]);
                     mass_matrix[(i, j)] += oi[0] * oj[0] * inertia[0]
                         + oi[1] * oj[1] * inertia[1]
                         + oi[2] * oj[2] * inertia[2];
@@ -362,8 +381,10 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         SVector::from_fn(|i, _| {
             let keep = match self.wind.load {
                 WindLoad::PointForce => true,
-                WindLoad::SwayOnly => M::COORDINATES[i].kind == CoordinateKind::SwingAngle
-                    && !M::COORDINATES[i].actuated,
+                WindLoad::SwayOnly => {
+                    M::COORDINATES[i].kind == CoordinateKind::SwingAngle
+                        && !M::COORDINATES[i].actuated
+                }
             };
             if keep {
                 payload_jacobian[(0, i)] * f[0] + payload_jacobian[(1, i)] * f[1]
@@ -397,17 +418,15 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         &self,
         q: &SVector<S, N>,
         qd: &SVector<S, N>,
-        vessel: &[[S; 6]; 3],
         u: &[S],
-        disturbance: &SVector<S, N>,
-        wind_velocity_m_s: [f64; 2],
+        ext: &External<S, N>,
         include_coulomb: bool,
     ) -> Option<SVector<S, N>> {
-        let terms = self.inertial_terms(q, qd, vessel);
-        let tau = self.generalized_input(q, &vessel[0], u);
+        let terms = self.inertial_terms(q, qd, &ext.vessel);
+        let tau = self.generalized_input(q, &ext.vessel[0], u);
         let rhs = tau - terms.bias - self.friction_force(qd, include_coulomb)
-            + self.wind_force(&terms.payload_jacobian, wind_velocity_m_s)
-            - disturbance;
+            + self.wind_force(&terms.payload_jacobian, ext.wind_velocity_m_s)
+            - ext.disturbance;
         solve_spd(&terms.mass_matrix, &rhs)
     }
 
@@ -422,23 +441,26 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     ) -> Result<SVector<f64, N>, StepError> {
         self.check_state(t, q, qd)?;
         if !u.iter().all(|v| v.is_finite()) {
-            return Err(StepError::NonFinite { t, quantity: "input" });
+            return Err(StepError::NonFinite {
+                t,
+                quantity: "input",
+            });
         }
         let vessel = self.effective_vessel(t, &env.vessel)?;
         let vessel = vessel_arrays(&vessel);
+        let ext = External {
+            vessel,
+            disturbance: SVector::from(env.disturbance),
+            wind_velocity_m_s: env.wind_velocity_m_s,
+        };
         let qdd = self
-            .acceleration_generic(
-                q,
-                qd,
-                &vessel,
-                u,
-                &SVector::from(env.disturbance),
-                env.wind_velocity_m_s,
-                true,
-            )
+            .acceleration_generic(q, qd, u, &ext, true)
             .ok_or(StepError::SingularMassMatrix { t })?;
         if !qdd.iter().all(|v| v.is_finite()) {
-            return Err(StepError::NonFinite { t, quantity: "acceleration" });
+            return Err(StepError::NonFinite {
+                t,
+                quantity: "acceleration",
+            });
         }
         Ok(qdd)
     }
@@ -532,7 +554,7 @@ fn eps_rows<S: DualNum<f64> + Copy, const N: usize>(
 ) -> SMatrix<S, 3, N> {
     let mut out = SMatrix::<S, 3, N>::from_element(S::zero());
     for r in 0..3 {
-        let e = v[r].eps.clone().unwrap_generic(Const::<N>, U1);
+        let e = v[r].eps.unwrap_generic(Const::<N>, U1);
         for j in 0..N {
             out[(r, j)] = e[j];
         }
@@ -543,7 +565,8 @@ fn eps_rows<S: DualNum<f64> + Copy, const N: usize>(
 /// Axial vector of the skew-symmetric part of `Aᵀ B`, without forming the
 /// whole product (only its off-diagonal differences are needed).
 fn vee_of_transpose_product<S: DualNum<f64> + Copy>(a: &Matrix3<S>, b: &Matrix3<S>) -> Vector3<S> {
-    let w = |i: usize, j: usize| a[(0, i)] * b[(0, j)] + a[(1, i)] * b[(1, j)] + a[(2, i)] * b[(2, j)];
+    let w =
+        |i: usize, j: usize| a[(0, i)] * b[(0, j)] + a[(1, i)] * b[(1, j)] + a[(2, i)] * b[(2, j)];
     Vector3::new(
         (w(2, 1) - w(1, 2)) * 0.5,
         (w(0, 2) - w(2, 0)) * 0.5,
@@ -564,7 +587,7 @@ pub fn solve_spd<S: DualNum<f64> + Copy, const N: usize>(
         for k in 0..j {
             dj -= l[(j, k)] * l[(j, k)] * d[k];
         }
-        if !(dj.re() > 0.0) {
+        if dj.re().is_nan() || dj.re() <= 0.0 {
             return None;
         }
         d[j] = dj;

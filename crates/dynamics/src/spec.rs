@@ -160,15 +160,16 @@ fn friction_from_spec<const N: usize>(
     spec: Option<&FrictionSpec>,
 ) -> Result<Friction<N>, ParamError> {
     let (tv, tc) = thesis_friction(kind);
-    let pick = |field: &str, given: Option<&Vec<f64>>, thesis: Vec<f64>| -> Result<[f64; N], ParamError> {
-        let v = given.cloned().unwrap_or(thesis);
-        v.as_slice().try_into().map_err(|_| {
-            ParamError::new(
-                format!("friction.{field}"),
-                format!("expected {N} values (one per coordinate), got {}", v.len()),
-            )
-        })
-    };
+    let pick =
+        |field: &str, given: Option<&Vec<f64>>, thesis: Vec<f64>| -> Result<[f64; N], ParamError> {
+            let v = given.cloned().unwrap_or(thesis);
+            v.as_slice().try_into().map_err(|_| {
+                ParamError::new(
+                    format!("friction.{field}"),
+                    format!("expected {N} values (one per coordinate), got {}", v.len()),
+                )
+            })
+        };
     Ok(Friction {
         viscous: pick("viscous", spec.and_then(|s| s.viscous.as_ref()), tv)?,
         coulomb: pick("coulomb", spec.and_then(|s| s.coulomb.as_ref()), tc)?,
@@ -189,7 +190,9 @@ pub enum SpecError {
     },
     #[error(transparent)]
     Step(#[from] StepError),
-    #[error("method: unknown linearisation method {0:?} (expected \"jacobian\" or \"teixeira_zak\")")]
+    #[error(
+        "method: unknown linearisation method {0:?} (expected \"jacobian\" or \"teixeira_zak\")"
+    )]
     Method(String),
 }
 
@@ -229,6 +232,7 @@ fn inputs_ok(expected: usize, u: &[f64]) -> Result<(), SpecError> {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn evaluate_static<M: CraneModel<N>, const N: usize>(
     plant: &Plant<M, N>,
     t: f64,
@@ -250,7 +254,11 @@ fn evaluate_static<M: CraneModel<N>, const N: usize>(
         wind_velocity_m_s: wind,
         disturbance: fixed::<N>("disturbance", disturbance)?,
     };
-    if !(wind.iter().chain(env.disturbance.iter()).all(|v| v.is_finite())) {
+    if !(wind
+        .iter()
+        .chain(env.disturbance.iter())
+        .all(|v| v.is_finite()))
+    {
         return Err(StepError::NonFinite {
             t,
             quantity: "wind or disturbance",
@@ -377,7 +385,8 @@ mod tests {
         assert_eq!(p.kind(), "boom_3d");
         assert_eq!(p.dof(), 5);
         let s: ModelSpec =
-            serde_json::from_str(r#"{"kind": "boom_3d", "params": {"payload_mass_kg": 11000}}"#).unwrap();
+            serde_json::from_str(r#"{"kind": "boom_3d", "params": {"payload_mass_kg": 11000}}"#)
+                .unwrap();
         match &s {
             ModelSpec::Boom3d { params, .. } => {
                 assert_eq!(params.payload_mass_kg, 11000.0);
@@ -385,19 +394,26 @@ mod tests {
             }
             _ => unreachable!(),
         }
-        assert!(serde_json::from_str::<ModelSpec>(r#"{"kind": "boom_3d", "params": {"payload_mass": 1}}"#).is_err());
+        assert!(serde_json::from_str::<ModelSpec>(
+            r#"{"kind": "boom_3d", "params": {"payload_mass": 1}}"#
+        )
+        .is_err());
         assert!(serde_json::from_str::<ModelSpec>(r#"{"kind": "boom_9d"}"#).is_err());
-        assert!(serde_json::from_str::<ModelSpec>(r#"{"kind": "boom_3d", "frction": {}}"#).is_err());
+        assert!(
+            serde_json::from_str::<ModelSpec>(r#"{"kind": "boom_3d", "frction": {}}"#).is_err()
+        );
     }
 
     #[test]
     fn non_physical_parameters_name_the_field() {
         let s: ModelSpec =
-            serde_json::from_str(r#"{"kind": "gantry_2d", "params": {"payload_mass_kg": -5}}"#).unwrap();
+            serde_json::from_str(r#"{"kind": "gantry_2d", "params": {"payload_mass_kg": -5}}"#)
+                .unwrap();
         let e = s.build().unwrap_err();
         assert_eq!(e.field, "params.payload_mass_kg");
         let s: ModelSpec =
-            serde_json::from_str(r#"{"kind": "gantry_2d", "friction": {"viscous": [1, 2]}}"#).unwrap();
+            serde_json::from_str(r#"{"kind": "gantry_2d", "friction": {"viscous": [1, 2]}}"#)
+                .unwrap();
         assert_eq!(s.build().unwrap_err().field, "friction.viscous");
         for kind in MODEL_KINDS {
             ModelSpec::thesis(kind).unwrap().build().unwrap();

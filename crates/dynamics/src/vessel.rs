@@ -151,7 +151,13 @@ pub fn rotation_zyx_masked<S: DualNum<f64> + Copy>(
     yaw: S,
     zero: [bool; 3],
 ) -> Matrix3<S> {
-    let sc = |a: S, z: bool| if z { (S::zero(), S::one()) } else { a.sin_cos() };
+    let sc = |a: S, z: bool| {
+        if z {
+            (S::zero(), S::one())
+        } else {
+            a.sin_cos()
+        }
+    };
     let (sr, cr) = sc(roll, zero[0]);
     let (sp, cp) = sc(pitch, zero[1]);
     let (sy, cy) = sc(yaw, zero[2]);

@@ -3,6 +3,9 @@
 //! This is independent of how `M` and `h` are assembled: any wrong term in
 //! `h` that is not a pure gyroscopic force shows up as drift.
 
+// Matrix entries read best as indexed loops.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use cranetwin_dynamics::integrate::{AdaptiveOptions, DormandPrince45, Rk4, State};
@@ -29,7 +32,8 @@ fn drift_adaptive<M: CraneModel<N>, const N: usize>(plant: &Plant<M, N>) -> f64 
     let mut state = initial::<M, N>();
     let e0 = plant.energy(&state.q, &state.qd, &VesselState::STILL);
     let mut worst: f64 = 0.0;
-    let mut sys = |t: f64, q: &_, qd: &_| plant.acceleration(t, q, qd, &vec![0.0; M::ACTUATORS.len()], &env);
+    let mut sys =
+        |t: f64, q: &_, qd: &_| plant.acceleration(t, q, qd, &vec![0.0; M::ACTUATORS.len()], &env);
     let dp = DormandPrince45::new(AdaptiveOptions {
         rtol: 1e-13,
         atol: 1e-13,
@@ -65,7 +69,12 @@ fn energy_is_conserved_by_every_model() {
         let plant = without_external_forces(plant);
         let a = drift_adaptive(&plant);
         let r = drift_rk4(&plant);
-        eprintln!("{:>14}: adaptive {:.2e}, rk4 1 ms {:.2e}", kind(&plant), a, r);
+        eprintln!(
+            "{:>14}: adaptive {:.2e}, rk4 1 ms {:.2e}",
+            kind(&plant),
+            a,
+            r
+        );
         assert!(a < 1e-9, "{}: adaptive drift {a:e}", kind(&plant));
         assert!(r < 1e-6, "{}: rk4 drift {r:e}", kind(&plant));
     });

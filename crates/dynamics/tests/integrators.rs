@@ -2,6 +2,9 @@
 //! adaptive integrator against a tight reference, and faults instead of
 //! panics or NaN when a model leaves its physical limits.
 
+// Matrix entries read best as indexed loops.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use cranetwin_dynamics::exercise::Exercise;
@@ -12,7 +15,12 @@ use cranetwin_dynamics::{CraneModel, Environment, Plant, StepError};
 /// The 3-D boom on the chapter-6 sea with a constant luff torque.
 fn boom_system(
     plant: &Plant<cranetwin_dynamics::model::BoomCrane3dParams, 5>,
-) -> impl FnMut(f64, &nalgebra::SVector<f64, 5>, &nalgebra::SVector<f64, 5>) -> Result<nalgebra::SVector<f64, 5>, StepError> + '_ {
+) -> impl FnMut(
+    f64,
+    &nalgebra::SVector<f64, 5>,
+    &nalgebra::SVector<f64, 5>,
+) -> Result<nalgebra::SVector<f64, 5>, StepError>
+       + '_ {
     let sea = RegularWaves::thesis_chapter6_boom();
     move |t, q, qd| {
         let env = Environment::with_vessel(sea.state_at(t));
@@ -46,7 +54,8 @@ fn reference(t_end: f64) -> State<5> {
         atol: 1e-13,
         ..Default::default()
     });
-    dp.integrate(&mut sys, 0.0, t_end, &mut s, |_, _| {}).unwrap();
+    dp.integrate(&mut sys, 0.0, t_end, &mut s, |_, _| {})
+        .unwrap();
     s
 }
 
@@ -64,7 +73,10 @@ fn rk4_is_fourth_order() {
     let (r1, r2) = (e1 / e2, e2 / e3);
     eprintln!("RK4 errors {e1:e} {e2:e} {e3:e}, ratios {r1:.2} {r2:.2}");
     for r in [r1, r2] {
-        assert!((13.0..19.0).contains(&r), "halving h divided the error by {r}");
+        assert!(
+            (13.0..19.0).contains(&r),
+            "halving h divided the error by {r}"
+        );
     }
 }
 
@@ -113,7 +125,10 @@ fn leaving_a_limit_is_a_fault_and_leaves_the_state_unchanged() {
     let qd = nalgebra::SVector::zeros();
     assert!(matches!(
         plant.acceleration(0.0, &q, &qd, &[0.0, 0.0], &env),
-        Err(StepError::LimitLeft { coordinate: "theta", .. })
+        Err(StepError::LimitLeft {
+            coordinate: "theta",
+            ..
+        })
     ));
     let q = nalgebra::SVector::from([0.0, 5.0, 0.1]);
     assert!(matches!(

@@ -8,6 +8,9 @@
 //! Euler's rigid-body equations (`Ωᵀ(Iα0 + ω×Iω)`). Both must agree to
 //! rounding on a vessel moving in all six degrees of freedom.
 
+// Matrix entries read best as indexed loops.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use cranetwin_dynamics::model::{Bodies, CraneModel, VesselCoupling};
@@ -35,10 +38,12 @@ fn pose_at<M: CraneModel<N>, const N: usize, S: DualNum<f64> + Copy>(
     sea: &RegularWaves,
     t: S,
 ) -> [S; 6] {
-    let chans = [&sea.surge, &sea.sway, &sea.heave, &sea.roll, &sea.pitch, &sea.yaw];
+    let chans = [
+        &sea.surge, &sea.sway, &sea.heave, &sea.roll, &sea.pitch, &sea.yaw,
+    ];
     let keep = |i: usize| match M::VESSEL {
         VesselCoupling::Full => true,
-        VesselCoupling::TransversePlane => matches!(i, 1 | 2 | 3),
+        VesselCoupling::TransversePlane => matches!(i, 1..=3),
         VesselCoupling::FixedBase => false,
     };
     std::array::from_fn(|i| {
@@ -127,7 +132,9 @@ fn check<M: CraneModel<N>, const N: usize>(plant: &Plant<M, N>) {
     for trial in 0..25 {
         let (q, qd) = common::random_state::<M, N>(&mut rng);
         let t = 0.37 * trial as f64;
-        let vessel = plant.effective_vessel(t, &sea.state_at(t)).unwrap_or_default();
+        let vessel = plant
+            .effective_vessel(t, &sea.state_at(t))
+            .unwrap_or_default();
         let terms = plant.inertial_terms(&q, &qd, &vessel_arrays(&vessel));
         let (m_l, h_l) = euler_lagrange(plant, &q, &qd, t, &sea);
         let scale_m = m_l.norm();
@@ -135,13 +142,26 @@ fn check<M: CraneModel<N>, const N: usize>(plant: &Plant<M, N>) {
         let em = (terms.mass_matrix - m_l).norm() / scale_m;
         let eh = (terms.bias - h_l).norm() / scale_h;
         assert!(em < 1e-12, "{}: M differs by {em:e} at q = {q:?}", M::KIND);
-        assert!(eh < 1e-10, "{}: h differs by {eh:e} at q = {q:?}, t = {t}", M::KIND);
+        assert!(
+            eh < 1e-10,
+            "{}: h differs by {eh:e} at q = {q:?}, t = {t}",
+            M::KIND
+        );
 
         // M is symmetric positive definite.
         let mm = terms.mass_matrix;
         assert_eq!(mm, mm.transpose());
-        let eig = nalgebra::SymmetricEigen::new(nalgebra::DMatrix::from_iterator(N, N, mm.iter().copied())).eigenvalues;
-        assert!(eig.iter().all(|e| *e > 0.0), "{}: eigenvalues {eig:?}", M::KIND);
+        let eig = nalgebra::SymmetricEigen::new(nalgebra::DMatrix::from_iterator(
+            N,
+            N,
+            mm.iter().copied(),
+        ))
+        .eigenvalues;
+        assert!(
+            eig.iter().all(|e| *e > 0.0),
+            "{}: eigenvalues {eig:?}",
+            M::KIND
+        );
     }
 }
 

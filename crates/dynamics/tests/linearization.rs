@@ -1,6 +1,9 @@
 //! Linearisation: exact Jacobians against the thesis's printed matrices and
 //! against central finite differences of the nonlinear right-hand side.
 
+// Matrix entries read best as indexed loops.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use cranetwin_dynamics::linearize::{jacobian, teixeira_zak, OperatingPoint};
@@ -14,7 +17,12 @@ fn gantry_2d_thesis() -> Plant<GantryCrane2dParams, 3> {
         viscous: [600.0, 200.0, 100.0],
         ..Friction::none()
     };
-    Plant::with_forces(GantryCrane2dParams::default(), friction, WindDrag::thesis(12.0)).unwrap()
+    Plant::with_forces(
+        GantryCrane2dParams::default(),
+        friction,
+        WindDrag::thesis(12.0),
+    )
+    .unwrap()
 }
 
 /// Sec. 3.3.1 about x0 = [0, L, 0, 0, 0, 0], L = 7 m, u0 = [0, −m_p g]:
@@ -46,21 +54,42 @@ fn gantry_2d_matches_printed_a3_a4_b2_d2() {
     let a4 = [
         [-kcy / mc, 0.0, kct / (mc * big_l)],
         [0.0, -kcl / mp, 0.0],
-        [kcy / (mc * big_l), 0.0, -(mc + mp) * kct / (mc * mp * big_l * big_l)],
+        [
+            kcy / (mc * big_l),
+            0.0,
+            -(mc + mp) * kct / (mc * mp * big_l * big_l),
+        ],
     ];
     let b2 = [[1.0 / mc, 0.0], [0.0, 1.0 / mp], [-1.0 / (mc * big_l), 0.0]];
     let d2 = [
         [-1.0 / mc, 0.0, 1.0 / (mc * big_l)],
         [0.0, -1.0 / mp, 0.0],
-        [1.0 / (mc * big_l), 0.0, -(mc + mp) / (mc * mp * big_l * big_l)],
+        [
+            1.0 / (mc * big_l),
+            0.0,
+            -(mc + mp) / (mc * mp * big_l * big_l),
+        ],
     ];
     let rel = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-6);
     for i in 0..3 {
         for j in 0..3 {
             assert!(rel(lin.a[(i, j)], 0.0), "upper-left block");
-            assert!(rel(lin.a[(i, 3 + j)], (i == j) as u8 as f64), "upper-right block");
-            assert!(rel(lin.a[(3 + i, j)], a3[i][j]), "A3[{i}][{j}] = {} vs {}", lin.a[(3 + i, j)], a3[i][j]);
-            assert!(rel(lin.a[(3 + i, 3 + j)], a4[i][j]), "A4[{i}][{j}] = {} vs {}", lin.a[(3 + i, 3 + j)], a4[i][j]);
+            assert!(
+                rel(lin.a[(i, 3 + j)], (i == j) as u8 as f64),
+                "upper-right block"
+            );
+            assert!(
+                rel(lin.a[(3 + i, j)], a3[i][j]),
+                "A3[{i}][{j}] = {} vs {}",
+                lin.a[(3 + i, j)],
+                a3[i][j]
+            );
+            assert!(
+                rel(lin.a[(3 + i, 3 + j)], a4[i][j]),
+                "A4[{i}][{j}] = {} vs {}",
+                lin.a[(3 + i, 3 + j)],
+                a4[i][j]
+            );
             assert!(rel(lin.d[(3 + i, j)], d2[i][j]), "D2[{i}][{j}]");
         }
         for j in 0..2 {
@@ -108,7 +137,9 @@ fn check_fd<M: CraneModel<N>, const N: usize>(plant: &Plant<M, N>) {
         let vessel = plant
             .effective_vessel(0.0, &sea.state_at(0.7 * trial as f64))
             .unwrap_or_default();
-        let u: Vec<f64> = (0..plant.inputs()).map(|k| 100.0 * (k as f64 + 1.0)).collect();
+        let u: Vec<f64> = (0..plant.inputs())
+            .map(|k| 100.0 * (k as f64 + 1.0))
+            .collect();
         let env = Environment {
             vessel,
             wind_velocity_m_s: [4.0, -2.0],
@@ -131,7 +162,10 @@ fn check_fd<M: CraneModel<N>, const N: usize>(plant: &Plant<M, N>) {
         let fd = |perturb: &dyn Fn(f64) -> Vec<f64>, h: f64| -> Vec<f64> {
             let p = perturb(h);
             let m = perturb(-h);
-            p.iter().zip(m.iter()).map(|(a, b)| (a - b) / (2.0 * h)).collect()
+            p.iter()
+                .zip(m.iter())
+                .map(|(a, b)| (a - b) / (2.0 * h))
+                .collect()
         };
         for k in 0..2 * N {
             let col = fd(
@@ -162,7 +196,13 @@ fn check_fd<M: CraneModel<N>, const N: usize>(plant: &Plant<M, N>) {
                 1e-3,
             );
             for r in 0..2 * N {
-                assert!((lin.b[(r, k)] - col[r]).abs() <= 1e-7 * lin.b[(r, k)].abs() + 1e-9, "{}: B[{r},{k}] exact {} fd {}", M::KIND, lin.b[(r, k)], col[r]);
+                assert!(
+                    (lin.b[(r, k)] - col[r]).abs() <= 1e-7 * lin.b[(r, k)].abs() + 1e-9,
+                    "{}: B[{r},{k}] exact {} fd {}",
+                    M::KIND,
+                    lin.b[(r, k)],
+                    col[r]
+                );
             }
         }
         for k in 0..N {
@@ -175,7 +215,11 @@ fn check_fd<M: CraneModel<N>, const N: usize>(plant: &Plant<M, N>) {
                 1e-3,
             );
             for r in 0..2 * N {
-                assert!((lin.d[(r, k)] - col[r]).abs() <= 1e-7 * lin.d[(r, k)].abs() + 1e-9, "{}: D[{r},{k}]", M::KIND);
+                assert!(
+                    (lin.d[(r, k)] - col[r]).abs() <= 1e-7 * lin.d[(r, k)].abs() + 1e-9,
+                    "{}: D[{r},{k}]",
+                    M::KIND
+                );
             }
         }
     }
@@ -199,7 +243,12 @@ fn teixeira_zak_boom_2d_against_printed_a3() {
         viscous: [2.0, 1.0, 1.0],
         ..Friction::none()
     };
-    let plant = Plant::with_forces(BoomCrane2dParams::default(), friction, WindDrag::thesis(0.004)).unwrap();
+    let plant = Plant::with_forces(
+        BoomCrane2dParams::default(),
+        friction,
+        WindDrag::thesis(0.004),
+    )
+    .unwrap();
     let x0 = [std::f64::consts::FRAC_PI_4, 1.0, 0.0, 0.0, 0.0, 0.0];
     let op = OperatingPoint {
         q: [x0[0], x0[1], x0[2]],
@@ -219,14 +268,30 @@ fn teixeira_zak_boom_2d_against_printed_a3() {
     let k = pi * pi + 16.0;
     let s2 = 2f64.sqrt();
     let a3 = [
-        [-3.0 * s2 * (pi - 4.0) * g / (k * lb), -3.0 * s2 * (pi + 4.0) * g / (k * lb), 0.0],
-        [(pi + 24.0) * g / k, -2.0 * (3.0 * pi - 2.0) * g / k, -3.0 * g / 4.0],
-        [-6.0 * pi * g / k, 3.0 * (pi * pi - 16.0) * g / (4.0 * k), -g / 4.0],
+        [
+            -3.0 * s2 * (pi - 4.0) * g / (k * lb),
+            -3.0 * s2 * (pi + 4.0) * g / (k * lb),
+            0.0,
+        ],
+        [
+            (pi + 24.0) * g / k,
+            -2.0 * (3.0 * pi - 2.0) * g / k,
+            -3.0 * g / 4.0,
+        ],
+        [
+            -6.0 * pi * g / k,
+            3.0 * (pi * pi - 16.0) * g / (4.0 * k),
+            -g / 4.0,
+        ],
     ];
     for i in 0..3 {
         for j in 0..3 {
             let ours = lin.a[(3 + i, j)];
-            assert!((ours - a3[i][j]).abs() < 1e-12 * g, "A3[{i}][{j}] = {ours}, printed {}", a3[i][j]);
+            assert!(
+                (ours - a3[i][j]).abs() < 1e-12 * g,
+                "A3[{i}][{j}] = {ours}, printed {}",
+                a3[i][j]
+            );
         }
     }
 }

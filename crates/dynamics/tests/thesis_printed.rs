@@ -2,6 +2,9 @@
 //! equations, at random states. Where the print is wrong, the test pins the
 //! thesis's error and the corrected entry (see `docs/models.md`).
 
+// Matrix entries read best as indexed loops.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use cranetwin_dynamics::plant::vessel_arrays;
@@ -70,32 +73,53 @@ fn random_vessel(rng: &mut rand::rngs::SmallRng) -> VesselState {
 fn gantry_2d_printed_m_c_g_and_delta_h() {
     let plant = common::gantry_2d();
     let p = plant.model.clone();
-    let (mc, mp, ht, g) = (p.cart_mass_kg, p.payload_mass_kg, p.cart_height_m, p.gravity_m_s2);
+    let (mc, mp, ht, g) = (
+        p.cart_mass_kg,
+        p.payload_mass_kg,
+        p.cart_height_m,
+        p.gravity_m_s2,
+    );
     let mut rng = common::rng(11);
     for _ in 0..50 {
-        let (q, qd) = common::random_state::<cranetwin_dynamics::model::GantryCrane2dParams, 3>(&mut rng);
+        let (q, qd) =
+            common::random_state::<cranetwin_dynamics::model::GantryCrane2dParams, 3>(&mut rng);
         let vessel = random_vessel(&mut rng);
         let (y, l, th) = (q[0], q[1], q[2]);
         let (yd, ld, thd) = (qd[0], qd[1], qd[2]);
         let (s, c) = th.sin_cos();
         let printed_m = SMatrix::<f64, 3, 3>::new(
-            mc + mp, mp * s, mp * l * c,
-            mp * s, mp, 0.0,
-            mp * l * c, 0.0, mp * l * l,
+            mc + mp,
+            mp * s,
+            mp * l * c,
+            mp * s,
+            mp,
+            0.0,
+            mp * l * c,
+            0.0,
+            mp * l * l,
         );
         let (m, _) = terms(&plant, &q, &qd, &vessel);
         assert_matrix("gantry_2d M", &m, &printed_m, &[]);
 
         let printed_c = SMatrix::<f64, 3, 3>::new(
-            0.0, mp * c * thd, mp * (ld * c - l * s * thd),
-            0.0, 0.0, -mp * l * thd,
-            0.0, mp * l * thd, mp * l * ld,
+            0.0,
+            mp * c * thd,
+            mp * (ld * c - l * s * thd),
+            0.0,
+            0.0,
+            -mp * l * thd,
+            0.0,
+            mp * l * thd,
+            mp * l * ld,
         );
         let printed_g = SVector::<f64, 3>::new(0.0, -mp * g * c, mp * g * l * s);
         let (_, h_still) = terms(&plant, &q, &qd, &VesselState::STILL);
         let h_printed = printed_c * qd + printed_g;
         for i in 0..3 {
-            assert!(close(h_still[i], h_printed[i], h_printed.amax()), "gantry_2d C q̇ + G row {i}");
+            assert!(
+                close(h_still[i], h_printed[i], h_printed.amax()),
+                "gantry_2d C q̇ + G row {i}"
+            );
         }
 
         // Δh as printed, with y measured from the z_B axis (y + d_y).
@@ -111,7 +135,8 @@ fn gantry_2d_printed_m_c_g_and_delta_h() {
                 + g * c
                 - (g + zdd) * (th - phi).cos());
         let dh3 = mp
-            * (-2.0 * l * ld * phid - 2.0 * yd * phid * l * s
+            * (-2.0 * l * ld * phid
+                - 2.0 * yd * phid * l * s
                 - (yy * l * s - ht * l * c - l * l) * phidd
                 - g * l * s
                 + l * (yy * c + ht * s) * phid * phid
@@ -119,18 +144,31 @@ fn gantry_2d_printed_m_c_g_and_delta_h() {
         let (_, h_moving) = terms(&plant, &q, &qd, &vessel);
         let dh = h_moving - h_still;
         let scale = dh.amax();
-        assert!(close(dh[0], dh1, scale), "Δh1 derived {} printed {dh1}", dh[0]);
-        assert!(close(dh[1], dh2, scale), "Δh2 derived {} printed {dh2}", dh[1]);
+        assert!(
+            close(dh[0], dh1, scale),
+            "Δh1 derived {} printed {dh1}",
+            dh[0]
+        );
+        assert!(
+            close(dh[1], dh2, scale),
+            "Δh2 derived {} printed {dh2}",
+            dh[1]
+        );
         // Δh3 as printed has two sign errors: the φ̈ coefficient must hold
         // −(… + l²), from ½ m_p l² (θ̇ − φ̇)², and the φ̇² term must be
         // −l (y cos θ + h_t sin θ) φ̇². With both corrected it matches.
         let dh3_corrected = mp
-            * (-2.0 * l * ld * phid - 2.0 * yd * phid * l * s
+            * (-2.0 * l * ld * phid
+                - 2.0 * yd * phid * l * s
                 - (yy * l * s - ht * l * c + l * l) * phidd
                 - g * l * s
                 - l * (yy * c + ht * s) * phid * phid
                 + (g + zdd) * l * (th - phi).sin());
-        assert!(close(dh[2], dh3_corrected, scale), "Δh3 derived {} corrected {dh3_corrected}", dh[2]);
+        assert!(
+            close(dh[2], dh3_corrected, scale),
+            "Δh3 derived {} corrected {dh3_corrected}",
+            dh[2]
+        );
         if phid.abs() > 0.05 || phidd.abs() > 0.05 {
             assert!(!close(dh[2], dh3, scale), "printed Δh3 unexpectedly agrees");
         }
@@ -143,26 +181,39 @@ fn gantry_2d_printed_m_c_g_and_delta_h() {
 fn boom_2d_printed_m_and_f() {
     let plant = common::boom_2d();
     let p = plant.model.clone();
-    let (mp, lb, ht, g) = (p.payload_mass_kg, p.boom_length_m, p.tower_height_m, p.gravity_m_s2);
+    let (mp, lb, ht, g) = (
+        p.payload_mass_kg,
+        p.boom_length_m,
+        p.tower_height_m,
+        p.gravity_m_s2,
+    );
     let jb = p.boom_inertia_kg_m2();
     assert!((jb - p.boom_mass_kg * lb * lb / 3.0).abs() < 1e-12);
     let mut rng = common::rng(12);
     for _ in 0..50 {
-        let (q, qd) = common::random_state::<cranetwin_dynamics::model::BoomCrane2dParams, 3>(&mut rng);
+        let (q, qd) =
+            common::random_state::<cranetwin_dynamics::model::BoomCrane2dParams, 3>(&mut rng);
         let vessel = random_vessel(&mut rng);
         let (b, l, th) = (q[0], q[1], q[2]);
         let (bd, ld, thd) = (qd[0], qd[1], qd[2]);
         let printed_m = SMatrix::<f64, 3, 3>::new(
-            jb + mp * lb * lb, -mp * lb * (b - th).cos(), -mp * lb * l * (b - th).sin(),
-            -mp * lb * (b - th).cos(), mp, 0.0,
-            -mp * lb * l * (b - th).sin(), 0.0, mp * l * l,
+            jb + mp * lb * lb,
+            -mp * lb * (b - th).cos(),
+            -mp * lb * l * (b - th).sin(),
+            -mp * lb * (b - th).cos(),
+            mp,
+            0.0,
+            -mp * lb * l * (b - th).sin(),
+            0.0,
+            mp * l * l,
         );
         let (m, h) = terms(&plant, &q, &qd, &vessel);
         assert_matrix("boom_2d M", &m, &printed_m, &[]);
 
         let (phi, phid, phidd) = (vessel.pose.roll, vessel.rate.roll, vessel.acceleration.roll);
         let gz = g + vessel.acceleration.heave;
-        let f1 = 3.0 * jb / (2.0 * lb) * (gz * (b - phi).cos() - ht * (b.sin() * phidd + b.cos() * phid * phid))
+        let f1 = 3.0 * jb / (2.0 * lb)
+            * (gz * (b - phi).cos() - ht * (b.sin() * phidd + b.cos() * phid * phid))
             - jb * phidd
             + mp * lb
                 * (l * (b - th).sin() * phidd - 2.0 * ld * (b - th).sin() * (thd - phid)
@@ -184,7 +235,13 @@ fn boom_2d_printed_m_and_f() {
         let printed = [f1, f2, f3];
         let scale = printed.iter().fold(0.0_f64, |a, b| a.max(b.abs()));
         for i in 0..3 {
-            assert!(close(h[i], printed[i], scale), "boom_2d f{} derived {} printed {}", i + 1, h[i], printed[i]);
+            assert!(
+                close(h[i], printed[i], scale),
+                "boom_2d f{} derived {} printed {}",
+                i + 1,
+                h[i],
+                printed[i]
+            );
         }
     }
 }
@@ -203,7 +260,8 @@ fn boom_3d_printed_m_and_g() {
     );
     let mut rng = common::rng(13);
     for _ in 0..50 {
-        let (q, qd) = common::random_state::<cranetwin_dynamics::model::BoomCrane3dParams, 5>(&mut rng);
+        let (q, qd) =
+            common::random_state::<cranetwin_dynamics::model::BoomCrane3dParams, 5>(&mut rng);
         let (_a, b, l, t1, t2) = (q[0], q[1], q[2], q[3], q[4]);
         let (sb, cb) = b.sin_cos();
         let (s1, c1) = t1.sin_cos();
@@ -222,11 +280,31 @@ fn boom_3d_printed_m_and_g() {
         let m44 = mp * l * l * c2 * c2;
         let m55 = mp * l * l;
         let printed = SMatrix::<f64, 5, 5>::from_row_slice(&[
-            m11, m12, m13, m14, m15,
-            m12, m22, m23, m24, m25_printed,
-            m13, m23, m33, 0.0, 0.0,
-            m14, m24, 0.0, m44, 0.0,
-            m15, m25_printed, 0.0, 0.0, m55,
+            m11,
+            m12,
+            m13,
+            m14,
+            m15,
+            m12,
+            m22,
+            m23,
+            m24,
+            m25_printed,
+            m13,
+            m23,
+            m33,
+            0.0,
+            0.0,
+            m14,
+            m24,
+            0.0,
+            m44,
+            0.0,
+            m15,
+            m25_printed,
+            0.0,
+            0.0,
+            m55,
         ]);
         let (m, _) = terms(&plant, &q, &qd, &VesselState::STILL);
         // m25 = m52 disagrees with the derivation (docs/models.md).
@@ -234,15 +312,32 @@ fn boom_3d_printed_m_and_g() {
         assert_matrix("boom_3d M", &m, &printed, &wrong);
         let corrected = corrected_boom_3d(mp, lb, l, sb, cb, s1, c1, s2, c2);
         for (i, j, v) in corrected {
-            assert!(close(m[(i, j)], v, printed.amax()), "boom_3d corrected m{}{}: derived {} corrected {v}", i + 1, j + 1, m[(i, j)]);
-            assert!(!close(printed[(i, j)], v, printed.amax()), "printed m{}{} agrees", i + 1, j + 1);
+            assert!(
+                close(m[(i, j)], v, printed.amax()),
+                "boom_3d corrected m{}{}: derived {} corrected {v}",
+                i + 1,
+                j + 1,
+                m[(i, j)]
+            );
+            assert!(
+                !close(printed[(i, j)], v, printed.amax()),
+                "printed m{}{} agrees",
+                i + 1,
+                j + 1
+            );
         }
         // G(q) = m_p g [0, L_b cβ, −cθ1 cθ2, l sθ1 cθ2, l cθ1 sθ2] — the
         // derivation gives it with the base at p_B: independent of p_B.
         let (_, h) = terms(&plant, &q, &SVector::zeros(), &VesselState::STILL);
         let gp = [0.0, lb * cb, -c1 * c2, l * s1 * c2, l * c1 * s2].map(|x| x * mp * g);
         for i in 0..5 {
-            assert!(close(h[i], gp[i], mp * g * lb), "boom_3d G{} derived {} printed {}", i + 1, h[i], gp[i]);
+            assert!(
+                close(h[i], gp[i], mp * g * lb),
+                "boom_3d G{} derived {} printed {}",
+                i + 1,
+                h[i],
+                gp[i]
+            );
         }
     }
 }
@@ -250,7 +345,15 @@ fn boom_3d_printed_m_and_g() {
 /// The entries of the 3-D boom's M that the print gets wrong, as derived.
 #[allow(clippy::too_many_arguments)]
 fn corrected_boom_3d(
-    mp: f64, lb: f64, l: f64, sb: f64, cb: f64, s1: f64, c1: f64, s2: f64, c2: f64,
+    mp: f64,
+    lb: f64,
+    l: f64,
+    sb: f64,
+    cb: f64,
+    s1: f64,
+    c1: f64,
+    s2: f64,
+    c2: f64,
 ) -> Vec<(usize, usize, f64)> {
     let _ = s1;
     // ∂p3/∂β · ∂p3/∂θ2: the print has m_p L_b (cβ sθ2 + cβ cθ1 cθ2) — no
@@ -258,7 +361,6 @@ fn corrected_boom_3d(
     let m25 = mp * lb * l * (cb * c1 * s2 - sb * c2);
     vec![(1, 4, m25), (4, 1, m25)]
 }
-
 
 /// Eq. (4.28), laboratory 2-D gantry. The printed Coriolis term of the
 /// trolley row, `−m l sin φ ẋ φ̇`, is dimensionally a velocity product that
@@ -268,10 +370,16 @@ fn corrected_boom_3d(
 fn lab_gantry_2d_printed_m_and_f() {
     let plant = common::lab_2d();
     let p = plant.model.clone();
-    let (big_m, m, l, g) = (p.trolley_mass_kg, p.payload_mass_kg, p.rope_length_m, p.gravity_m_s2);
+    let (big_m, m, l, g) = (
+        p.trolley_mass_kg,
+        p.payload_mass_kg,
+        p.rope_length_m,
+        p.gravity_m_s2,
+    );
     let mut rng = common::rng(14);
     for _ in 0..50 {
-        let (q, qd) = common::random_state::<cranetwin_dynamics::model::LabGantry2dParams, 2>(&mut rng);
+        let (q, qd) =
+            common::random_state::<cranetwin_dynamics::model::LabGantry2dParams, 2>(&mut rng);
         let (phi, xd, phid) = (q[1], qd[0], qd[1]);
         let (s, c) = phi.sin_cos();
         let printed_m = SMatrix::<f64, 2, 2>::new(big_m + m, m * l * c, m * l * c, m * l * l);
@@ -280,7 +388,11 @@ fn lab_gantry_2d_printed_m_and_f() {
         let printed_f1 = -m * l * s * xd * phid;
         let corrected_f1 = -m * l * s * phid * phid;
         let f2 = m * g * l * s;
-        assert!(close(h[0], corrected_f1, 1.0), "f1 derived {} corrected {corrected_f1}", h[0]);
+        assert!(
+            close(h[0], corrected_f1, 1.0),
+            "f1 derived {} corrected {corrected_f1}",
+            h[0]
+        );
         assert!(close(h[1], f2, 1.0), "f2 derived {} printed {f2}", h[1]);
         if (xd - phid).abs() > 1e-3 && s.abs() > 1e-3 {
             assert!(!close(h[0], printed_f1, 1.0));
@@ -302,21 +414,46 @@ fn lab_gantry_3d_printed_m_c_g() {
     );
     let mut rng = common::rng(15);
     for _ in 0..50 {
-        let (q, qd) = common::random_state::<cranetwin_dynamics::model::LabGantry3dParams, 4>(&mut rng);
+        let (q, qd) =
+            common::random_state::<cranetwin_dynamics::model::LabGantry3dParams, 4>(&mut rng);
         let (sx, cx) = q[2].sin_cos();
         let (sy, cy) = q[3].sin_cos();
         let (txd, tyd) = (qd[2], qd[3]);
         let printed_m = SMatrix::<f64, 4, 4>::from_row_slice(&[
-            mx + mp, 0.0, mp * l * cx * cy, -mp * l * sx * sy,
-            0.0, my + mp, 0.0, mp * l * cy,
-            mp * l * cx * cy, 0.0, mp * l * l * cy * cy, 0.0,
-            -mp * l * sx * sy, mp * l * cy, 0.0, mp * l * l,
+            mx + mp,
+            0.0,
+            mp * l * cx * cy,
+            -mp * l * sx * sy,
+            0.0,
+            my + mp,
+            0.0,
+            mp * l * cy,
+            mp * l * cx * cy,
+            0.0,
+            mp * l * l * cy * cy,
+            0.0,
+            -mp * l * sx * sy,
+            mp * l * cy,
+            0.0,
+            mp * l * l,
         ]);
         let printed_c = SMatrix::<f64, 4, 4>::from_row_slice(&[
-            0.0, 0.0, -mp * l * sx * cy * txd, -mp * l * (cx * sy * txd + sx * cy * tyd),
-            0.0, 0.0, 0.0, -mp * l * sy * tyd,
-            0.0, 0.0, -mp * l * l * sy * cy * tyd, -mp * l * l * sy * cy * txd,
-            0.0, 0.0, mp * l * l * sy * cy * txd, 0.0,
+            0.0,
+            0.0,
+            -mp * l * sx * cy * txd,
+            -mp * l * (cx * sy * txd + sx * cy * tyd),
+            0.0,
+            0.0,
+            0.0,
+            -mp * l * sy * tyd,
+            0.0,
+            0.0,
+            -mp * l * l * sy * cy * tyd,
+            -mp * l * l * sy * cy * txd,
+            0.0,
+            0.0,
+            mp * l * l * sy * cy * txd,
+            0.0,
         ]);
         let printed_g = SVector::<f64, 4>::new(0.0, 0.0, sx * cy, cx * sy) * (mp * g * l);
         let (mm, h) = terms(&plant, &q, &qd, &VesselState::STILL);
@@ -329,10 +466,19 @@ fn lab_gantry_3d_printed_m_c_g() {
         let hp = corrected_c * qd + printed_g;
         let h_printed = printed_c * qd + printed_g;
         if (cx * sy * tyd * txd).abs() > 1e-3 {
-            assert!(!close(h[0], h_printed[0], hp.amax()), "printed c13 unexpectedly agrees");
+            assert!(
+                !close(h[0], h_printed[0], hp.amax()),
+                "printed c13 unexpectedly agrees"
+            );
         }
         for i in 0..4 {
-            assert!(close(h[i], hp[i], hp.amax()), "lab_gantry_3d (C q̇ + G){} derived {} printed (c13 corrected) {}", i + 1, h[i], hp[i]);
+            assert!(
+                close(h[i], hp[i], hp.amax()),
+                "lab_gantry_3d (C q̇ + G){} derived {} printed (c13 corrected) {}",
+                i + 1,
+                h[i],
+                hp[i]
+            );
         }
     }
 }

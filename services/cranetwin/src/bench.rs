@@ -38,7 +38,10 @@ pub fn engine(kind: &str, seconds: f64, dt: f64) -> anyhow::Result<EngineReport>
         bail!("--dt must be positive and at most --seconds, got {dt}");
     }
     let Some(spec) = ModelSpec::thesis(kind) else {
-        bail!("unknown model {kind:?}; known models: {}", MODEL_KINDS.join(", "));
+        bail!(
+            "unknown model {kind:?}; known models: {}",
+            MODEL_KINDS.join(", ")
+        );
     };
     let plant = spec.build()?;
     let report = match &plant {

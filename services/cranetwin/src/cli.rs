@@ -11,7 +11,11 @@ use clap::{Parser, Subcommand};
 use crate::{bench, model_cmd};
 
 #[derive(Debug, Parser)]
-#[command(name = "cranetwin", version, about = "Digital twins of cranes on moving vessels")]
+#[command(
+    name = "cranetwin",
+    version,
+    about = "Digital twins of cranes on moving vessels"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -70,10 +74,14 @@ pub enum BenchCommand {
 fn read_input(path: Option<PathBuf>) -> anyhow::Result<String> {
     let mut s = String::new();
     match path {
-        Some(p) => BufReader::new(File::open(&p).with_context(|| format!("opening {}", p.display()))?)
+        Some(p) => {
+            BufReader::new(File::open(&p).with_context(|| format!("opening {}", p.display()))?)
+                .read_to_string(&mut s)
+                .with_context(|| format!("reading {}", p.display()))?
+        }
+        None => io::stdin()
             .read_to_string(&mut s)
-            .with_context(|| format!("reading {}", p.display()))?,
-        None => io::stdin().read_to_string(&mut s).context("reading standard input")?,
+            .context("reading standard input")?,
     };
     Ok(s)
 }
@@ -87,7 +95,9 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             let (doc, failures) = model_cmd::eval(&text)?;
             writeln!(out, "{}", serde_json::to_string_pretty(&doc)?)?;
             if failures > 0 {
-                eprintln!("cranetwin: {failures} element(s) could not be evaluated; see their \"error\"");
+                eprintln!(
+                    "cranetwin: {failures} element(s) could not be evaluated; see their \"error\""
+                );
                 return Ok(ExitCode::from(1));
             }
         }

@@ -23,17 +23,35 @@ fn field_error(e: &SpecError) -> FieldError {
 }
 
 fn eval_one(input: &EvalInput) -> Result<EvalOutput, FieldError> {
-    let plant = input.model.build().map_err(|e| field_error(&SpecError::Param(e)))?;
+    let plant = input
+        .model
+        .build()
+        .map_err(|e| field_error(&SpecError::Param(e)))?;
     let n = plant.dof();
     let zeros = vec![0.0; n];
     let qd = input.q_dot.clone().unwrap_or_else(|| zeros.clone());
-    let u = input.u.clone().unwrap_or_else(|| vec![0.0; plant.actuators().len()]);
+    let u = input
+        .u
+        .clone()
+        .unwrap_or_else(|| vec![0.0; plant.actuators().len()]);
     let d = input.disturbance.clone().unwrap_or(zeros);
     let e = plant
-        .evaluate(input.t_s, &input.q, &qd, &u, &input.vessel, input.wind_velocity_m_s, &d)
+        .evaluate(
+            input.t_s,
+            &input.q,
+            &qd,
+            &u,
+            &input.vessel,
+            input.wind_velocity_m_s,
+            &d,
+        )
         .map_err(|e| field_error(&e))?;
     Ok(EvalOutput {
-        coordinates: plant.coordinates().iter().map(|c| c.name.to_string()).collect(),
+        coordinates: plant
+            .coordinates()
+            .iter()
+            .map(|c| c.name.to_string())
+            .collect(),
         mass_matrix: e.mass_matrix,
         bias: e.bias,
         bias_inertial: e.bias_inertial,
@@ -52,7 +70,10 @@ fn eval_one(input: &EvalInput) -> Result<EvalOutput, FieldError> {
 pub fn eval(text: &str) -> anyhow::Result<(Value, usize)> {
     let doc: Value = serde_json::from_str(text).context("input is not valid JSON")?;
     let Value::Array(items) = doc else {
-        bail!("input must be a JSON array of states (got {})", kind_of(&doc));
+        bail!(
+            "input must be a JSON array of states (got {})",
+            kind_of(&doc)
+        );
     };
     let mut failures = 0;
     let mut out = Vec::with_capacity(items.len());
@@ -98,20 +119,39 @@ fn kind_of(v: &Value) -> &'static str {
 }
 
 fn rows(m: &nalgebra::DMatrix<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect()
+    (0..m.nrows())
+        .map(|i| m.row(i).iter().copied().collect())
+        .collect()
 }
 
 /// Linearises about the operating point in `text`.
 pub fn linearize(text: &str) -> anyhow::Result<LinearizeOutput> {
     let input: LinearizeInput = serde_json::from_str(text).context("invalid linearize request")?;
-    let plant = input.model.build().map_err(|e| anyhow::anyhow!(field_error(&SpecError::Param(e)).message))?;
+    let plant = input
+        .model
+        .build()
+        .map_err(|e| anyhow::anyhow!(field_error(&SpecError::Param(e)).message))?;
     let n = plant.dof();
     let qd = input.q_dot.clone().unwrap_or_else(|| vec![0.0; n]);
-    let u = input.u.clone().unwrap_or_else(|| vec![0.0; plant.actuators().len()]);
+    let u = input
+        .u
+        .clone()
+        .unwrap_or_else(|| vec![0.0; plant.actuators().len()]);
     let lin = plant
-        .linearize(input.method, &input.q, &qd, &u, &input.vessel, input.wind_velocity_m_s)
+        .linearize(
+            input.method,
+            &input.q,
+            &qd,
+            &u,
+            &input.vessel,
+            input.wind_velocity_m_s,
+        )
         .map_err(|e| anyhow::anyhow!(field_error(&e).message))?;
-    let names: Vec<String> = plant.coordinates().iter().map(|c| c.name.to_string()).collect();
+    let names: Vec<String> = plant
+        .coordinates()
+        .iter()
+        .map(|c| c.name.to_string())
+        .collect();
     let form = match input.method {
         LinearizationMethod::Jacobian => {
             "x_dot ≈ f0 + A (x − x0) + B (u − u0) + D d, x = [q; q_dot], exact Jacobians at (x0, u0); Coulomb friction excluded"
@@ -129,7 +169,11 @@ pub fn linearize(text: &str) -> anyhow::Result<LinearizeOutput> {
             .cloned()
             .chain(names.iter().map(|n| format!("{n}_dot")))
             .collect(),
-        inputs: plant.actuators().iter().map(|a| a.name.to_string()).collect(),
+        inputs: plant
+            .actuators()
+            .iter()
+            .map(|a| a.name.to_string())
+            .collect(),
         disturbances: names,
         a: rows(&lin.a),
         b: rows(&lin.b),
@@ -142,7 +186,10 @@ pub fn linearize(text: &str) -> anyhow::Result<LinearizeOutput> {
 pub fn describe(kind: Option<&str>) -> anyhow::Result<Value> {
     let kinds: Vec<&str> = match kind {
         Some(k) if MODEL_KINDS.contains(&k) => vec![k],
-        Some(k) => bail!("unknown model kind {k:?}; known kinds: {}", MODEL_KINDS.join(", ")),
+        Some(k) => bail!(
+            "unknown model kind {k:?}; known kinds: {}",
+            MODEL_KINDS.join(", ")
+        ),
         None => MODEL_KINDS.to_vec(),
     };
     let mut out = Vec::new();
@@ -151,10 +198,13 @@ pub fn describe(kind: Option<&str>) -> anyhow::Result<Value> {
         let coordinates: Vec<Value> = plant
             .coordinates()
             .iter()
-            .map(|c| json!({"name": c.name, "unit": c.unit, "actuated": c.actuated, "limit": format!("{:?}", c.kind)}))
+            .map(|c| json!({"name": c.name, "unit": c.unit, "actuated": c.actuated, "limit": c.kind.limit()}))
             .collect();
-        let actuators: Vec<Value> =
-            plant.actuators().iter().map(|a| json!({"name": a.name, "unit": a.unit})).collect();
+        let actuators: Vec<Value> = plant
+            .actuators()
+            .iter()
+            .map(|a| json!({"name": a.name, "unit": a.unit}))
+            .collect();
         out.push(json!({
             "kind": k,
             "coordinates": coordinates,
@@ -163,5 +213,9 @@ pub fn describe(kind: Option<&str>) -> anyhow::Result<Value> {
             "thesis_model": plant.spec(),
         }));
     }
-    Ok(if out.len() == 1 { out.remove(0) } else { Value::Array(out) })
+    Ok(if out.len() == 1 {
+        out.remove(0)
+    } else {
+        Value::Array(out)
+    })
 }

@@ -100,10 +100,11 @@ impl DormandPrince45 {
         let mut t = t0;
         let mut h = o.initial_step.min(t1 - t0);
         let mut err_prev: f64 = 1e-4;
-        let mut f = |t: f64, y: &Pair<N>, stats: &mut AdaptiveStats| -> Result<Pair<N>, StepError> {
-            stats.evaluations += 1;
-            Ok((y.1, system.acceleration(t, &y.0, &y.1)?))
-        };
+        let mut f =
+            |t: f64, y: &Pair<N>, stats: &mut AdaptiveStats| -> Result<Pair<N>, StepError> {
+                stats.evaluations += 1;
+                Ok((y.1, system.acceleration(t, &y.0, &y.1)?))
+            };
         let mut y: Pair<N> = (state.q, state.qd);
         let mut k1 = f(t, &y, &mut stats)?;
         let axpy = |y: &Pair<N>, terms: &[(f64, &Pair<N>)], h: f64| -> Pair<N> {
@@ -126,7 +127,11 @@ impl DormandPrince45 {
                 h = t1 - t;
             }
             let k2 = f(t + C2 * h, &axpy(&y, &[(A21, &k1)], h), &mut stats)?;
-            let k3 = f(t + C3 * h, &axpy(&y, &[(A31, &k1), (A32, &k2)], h), &mut stats)?;
+            let k3 = f(
+                t + C3 * h,
+                &axpy(&y, &[(A31, &k1), (A32, &k2)], h),
+                &mut stats,
+            )?;
             let k4 = f(
                 t + C4 * h,
                 &axpy(&y, &[(A41, &k1), (A42, &k2), (A43, &k3)], h),
@@ -165,12 +170,11 @@ impl DormandPrince45 {
                 h,
             );
             let mut sum = 0.0;
-            for (e, (a, b)) in err_vec
-                .0
-                .iter()
-                .chain(err_vec.1.iter())
-                .zip(y.0.iter().chain(y.1.iter()).zip(y_new.0.iter().chain(y_new.1.iter())))
-            {
+            for (e, (a, b)) in err_vec.0.iter().chain(err_vec.1.iter()).zip(
+                y.0.iter()
+                    .chain(y.1.iter())
+                    .zip(y_new.0.iter().chain(y_new.1.iter())),
+            ) {
                 let sc = o.atol + o.rtol * a.abs().max(b.abs());
                 sum += (e / sc).powi(2);
             }

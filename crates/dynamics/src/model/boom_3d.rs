@@ -99,7 +99,14 @@ impl CraneModel<5> for BoomCrane3dParams {
         non_negative("tower_height_m", self.tower_height_m)?;
         positive("boom_length_m", self.boom_length_m)?;
         for (i, v) in self.base_position_m.iter().enumerate() {
-            finite(["base_position_m[0]", "base_position_m[1]", "base_position_m[2]"][i], *v)?;
+            finite(
+                [
+                    "base_position_m[0]",
+                    "base_position_m[1]",
+                    "base_position_m[2]",
+                ][i],
+                *v,
+            )?;
         }
         positive("gravity_m_s2", self.gravity_m_s2)
     }
@@ -138,16 +145,9 @@ impl CraneModel<5> for BoomCrane3dParams {
         let [bx, by, bz] = self.base_position_m;
         let lb = self.boom_length_m;
         let boom_dir = v3(ca * cb, sa * cb, sb);
-        let tip = v3(
-            S::from(bx),
-            S::from(by),
-            S::from(bz + self.tower_height_m),
-        ) + boom_dir.map(|c| c * lb);
-        let rope = v3(
-            ca * s2 - sa * s1 * c2,
-            sa * s2 + ca * s1 * c2,
-            -(c1 * c2),
-        );
+        let tip = v3(S::from(bx), S::from(by), S::from(bz + self.tower_height_m))
+            + boom_dir.map(|c| c * lb);
+        let rope = v3(ca * s2 - sa * s1 * c2, sa * s2 + ca * s1 * c2, -(c1 * c2));
         out.points[0].in_vessel = tip + rope.map(|c| c * l);
         out.rotors[0].in_vessel = rot_z(alpha);
         // Boom frame Rz(α) Ry(−β): x along the boom, y the luff axis.

@@ -98,7 +98,11 @@ impl CraneModel<3> for GantryCrane2dParams {
         let (y, l, theta) = (q[0], q[1], q[2]);
         let z = S::zero();
         let (s, c) = theta.sin_cos();
-        let cart = v3(z, -(y + self.cart_start_offset_m), S::from(self.cart_height_m));
+        let cart = v3(
+            z,
+            -(y + self.cart_start_offset_m),
+            S::from(self.cart_height_m),
+        );
         out.points[0].in_vessel = cart;
         out.points[1].in_vessel = cart + v3(z, -(l * s), -(l * c));
         out.suspension.in_vessel = cart;

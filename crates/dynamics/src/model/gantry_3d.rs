@@ -114,7 +114,10 @@ impl CraneModel<4> for GantryCrane3dParams {
                 "must differ from spreader_half_width_m (the auxiliary ropes would have no lever arm)",
             ));
         }
-        non_negative("auxiliary_rope_pretension_n", self.auxiliary_rope_pretension_n)?;
+        non_negative(
+            "auxiliary_rope_pretension_n",
+            self.auxiliary_rope_pretension_n,
+        )?;
         positive("gravity_m_s2", self.gravity_m_s2)
     }
 

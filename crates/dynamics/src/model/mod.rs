@@ -89,6 +89,17 @@ pub enum CoordinateKind {
     SwingAngle,
 }
 
+impl CoordinateKind {
+    /// The limit in words, as reported by `cranetwin model describe`.
+    pub fn limit(&self) -> &'static str {
+        match self {
+            CoordinateKind::Free => "none",
+            CoordinateKind::RopeLength => "positive",
+            CoordinateKind::SwingAngle => "below pi/2 in magnitude",
+        }
+    }
+}
+
 /// A generalised coordinate: name, unit and kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Coordinate {
@@ -191,7 +202,10 @@ pub(crate) fn positive(field: &'static str, v: f64) -> Result<(), ParamError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(ParamError::new(field, format!("must be a positive finite number, got {v}")))
+        Err(ParamError::new(
+            field,
+            format!("must be a positive finite number, got {v}"),
+        ))
     }
 }
 
@@ -199,7 +213,10 @@ pub(crate) fn non_negative(field: &'static str, v: f64) -> Result<(), ParamError
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(ParamError::new(field, format!("must be a non-negative finite number, got {v}")))
+        Err(ParamError::new(
+            field,
+            format!("must be a non-negative finite number, got {v}"),
+        ))
     }
 }
 
@@ -207,7 +224,10 @@ pub(crate) fn finite(field: &'static str, v: f64) -> Result<(), ParamError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(ParamError::new(field, format!("must be a finite number, got {v}")))
+        Err(ParamError::new(
+            field,
+            format!("must be a finite number, got {v}"),
+        ))
     }
 }
 

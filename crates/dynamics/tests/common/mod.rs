@@ -49,11 +49,29 @@ pub fn boom_3d() -> Plant<BoomCrane3dParams, 5> {
 #[macro_export]
 macro_rules! for_each_plant {
     (|$plant:ident| $body:block) => {{
-        { let $plant = common::lab_2d(); $body }
-        { let $plant = common::lab_3d(); $body }
-        { let $plant = common::gantry_2d(); $body }
-        { let $plant = common::gantry_3d(); $body }
-        { let $plant = common::boom_2d(); $body }
-        { let $plant = common::boom_3d(); $body }
+        {
+            let $plant = common::lab_2d();
+            $body
+        }
+        {
+            let $plant = common::lab_3d();
+            $body
+        }
+        {
+            let $plant = common::gantry_2d();
+            $body
+        }
+        {
+            let $plant = common::gantry_3d();
+            $body
+        }
+        {
+            let $plant = common::boom_2d();
+            $body
+        }
+        {
+            let $plant = common::boom_3d();
+            $body
+        }
     }};
 }

@@ -14,9 +14,11 @@ Runs, in one process:
   1. hand-written RK4 at 1 ms in NumPy,
   2. scipy.integrate.solve_ivp (RK45, rtol = atol = 1e-8) with the same
      input evaluated continuously,
-  3. `cranetwin bench engine --model boom_3d --seconds 60 --dt 0.001`,
-and prints the per-step times, the ratios and how far the final states of
-(1) and (3) are apart (they integrate the same discrete scheme).
+  3. `cranetwin bench engine --model boom_3d --seconds 60 --dt 0.001`
+     (RK4, the same discrete scheme as 1),
+  4. `cranetwin bench engine --model boom_3d --integrator dopri45 --tol 1e-8`
+     (the same Dormand-Prince 5(4) pair as 2),
+and prints the times, the ratios and how far the final states are apart.
 
 Usage:  pip install numpy scipy sympy
         cargo build --release -p cranetwin
@@ -184,15 +186,20 @@ def main():
     q_rk4, wall_rk4, steps = hand_rk4(accel, args.seconds, args.dt)
     q_ivp, wall_ivp, nfev, ivp_steps = scipy_ivp(accel, args.seconds)
 
-    out = subprocess.run(
-        [args.cranetwin, "bench", "engine", "--model", "boom_3d",
-         "--seconds", str(args.seconds), "--dt", str(args.dt)],
-        check=True, capture_output=True, text=True,
-    )
-    ct = json.loads(out.stdout)
+    def cranetwin(*extra):
+        out = subprocess.run(
+            [args.cranetwin, "bench", "engine", "--model", "boom_3d",
+             "--seconds", str(args.seconds), "--dt", str(args.dt), *extra],
+            check=True, capture_output=True, text=True,
+        )
+        return json.loads(out.stdout)
+
+    ct = cranetwin()
     q_ct = np.array(ct["final_q"])
     ct_step_ns = ct["ns_per_rk4_step"]
-    ct_wall = ct_step_ns * ct["steps"] * 1e-9
+    ct_wall = ct["wall_s"]
+    cta = cranetwin("--integrator", "dopri45", "--tol", "1e-8")
+    q_cta = np.array(cta["final_q"])
 
     report = {
         "simulated_s": args.seconds,
@@ -207,10 +214,14 @@ def main():
         "cranetwin_ns_per_rhs": round(ct["ns_per_rhs"]),
         "cranetwin_us_per_rk4_step": round(ct_step_ns / 1e3, 3),
         "cranetwin_wall_s": round(ct_wall, 3),
-        "ratio_hand_rk4_over_cranetwin": round(wall_rk4 / ct_wall, 1),
-        "ratio_solve_ivp_over_cranetwin": round(wall_ivp / ct_wall, 1),
-        "final_q_max_abs_difference_rk4_vs_cranetwin": float(np.max(np.abs(q_rk4 - q_ct))),
-        "final_q_max_abs_difference_solve_ivp_vs_cranetwin": float(np.max(np.abs(q_ivp - q_ct))),
+        "cranetwin_dopri45_wall_s": round(cta["wall_s"], 4),
+        "cranetwin_dopri45_rhs_evaluations": cta["rhs_evaluations"],
+        "cranetwin_dopri45_steps": cta["steps"],
+        "ratio_hand_rk4_over_cranetwin_rk4": round(wall_rk4 / ct_wall, 1),
+        "ratio_solve_ivp_over_cranetwin_dopri45": round(wall_ivp / cta["wall_s"], 1),
+        "final_q_max_abs_difference_hand_rk4_vs_cranetwin_rk4": float(np.max(np.abs(q_rk4 - q_ct))),
+        "final_q_max_abs_difference_solve_ivp_vs_cranetwin_dopri45": float(np.max(np.abs(q_ivp - q_cta))),
+        "final_q_max_abs_difference_solve_ivp_vs_cranetwin_rk4": float(np.max(np.abs(q_ivp - q_ct))),
         "final_q_cranetwin": q_ct.tolist(),
     }
     json.dump(report, sys.stdout, indent=2)

@@ -46,6 +46,44 @@ fn bench_engine_runs_every_model() {
 }
 
 #[test]
+fn bench_engine_adaptive_integrator_agrees_with_rk4() {
+    let rk4 = cranetwin(
+        &["bench", "engine", "--model", "gantry_2d", "--seconds", "3"],
+        "",
+    );
+    let dp = cranetwin(
+        &[
+            "bench",
+            "engine",
+            "--model",
+            "gantry_2d",
+            "--seconds",
+            "3",
+            "--integrator",
+            "dopri45",
+            "--tol",
+            "1e-10",
+        ],
+        "",
+    );
+    assert_eq!(dp.status, 0, "{}", dp.stderr);
+    let rk4: Value = serde_json::from_str(&rk4.stdout).unwrap();
+    let dp: Value = serde_json::from_str(&dp.stdout).unwrap();
+    assert_eq!(dp["integrator"], "dopri45");
+    assert!(dp.get("ns_per_rk4_step").is_none());
+    // RK4 holds the input for each 1 ms step, dopri45 evaluates it
+    // continuously: the runs agree to the hold's effect, not to rounding.
+    for (a, b) in rk4["final_q"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(dp["final_q"].as_array().unwrap())
+    {
+        assert!((a.as_f64().unwrap() - b.as_f64().unwrap()).abs() < 1e-2);
+    }
+}
+
+#[test]
 fn bench_engine_rejects_bad_arguments() {
     let run = cranetwin(&["bench", "engine", "--model", "boom_9d"], "");
     assert_eq!(run.status, 2);
@@ -53,4 +91,7 @@ fn bench_engine_rejects_bad_arguments() {
     let run = cranetwin(&["bench", "engine", "--dt", "0"], "");
     assert_eq!(run.status, 2);
     assert!(run.stderr.contains("--dt"));
+    let run = cranetwin(&["bench", "engine", "--integrator", "euler"], "");
+    assert_eq!(run.status, 2);
+    assert!(run.stderr.contains("--integrator"));
 }

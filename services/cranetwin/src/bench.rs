@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context};
 use cranetwin_dynamics::exercise::{exercise_sea, Exercise};
-use cranetwin_dynamics::integrate::Rk4;
+use cranetwin_dynamics::integrate::{AdaptiveOptions, DormandPrince45, Rk4};
 use cranetwin_dynamics::spec::{AnyPlant, ModelSpec, MODEL_KINDS};
 use cranetwin_dynamics::{Environment, Plant};
 use nalgebra::SVector;
@@ -20,17 +20,35 @@ pub struct EngineReport {
     pub integrator: &'static str,
     pub simulated_s: f64,
     pub dt_s: f64,
+    /// Accepted steps.
     pub steps: usize,
+    /// Right-hand-side evaluations during the run.
+    pub rhs_evaluations: usize,
+    /// Wall time of the run, s.
+    pub wall_s: f64,
     /// Right-hand-side evaluations (`q̈`), sea state given.
     pub ns_per_rhs: f64,
     /// One RK4 step: four RHS, the sea at the stage times, the state update.
-    pub ns_per_rk4_step: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ns_per_rk4_step: Option<f64>,
     pub simulated_s_per_wall_s: f64,
     pub final_q: Vec<f64>,
     pub max_abs_coordinate_rate: f64,
 }
 
-pub fn engine(kind: &str, seconds: f64, dt: f64) -> anyhow::Result<EngineReport> {
+pub fn engine(
+    kind: &str,
+    seconds: f64,
+    dt: f64,
+    integrator: &str,
+    tol: f64,
+) -> anyhow::Result<EngineReport> {
+    let adaptive = match integrator {
+        "rk4" => None,
+        "dopri45" if tol.is_finite() && tol > 0.0 => Some(tol),
+        "dopri45" => bail!("--tol must be positive, got {tol}"),
+        other => bail!("unknown --integrator {other:?} (expected rk4 or dopri45)"),
+    };
     if !(seconds.is_finite() && seconds > 0.0) {
         bail!("--seconds must be positive, got {seconds}");
     }
@@ -45,12 +63,12 @@ pub fn engine(kind: &str, seconds: f64, dt: f64) -> anyhow::Result<EngineReport>
     };
     let plant = spec.build()?;
     let report = match &plant {
-        AnyPlant::LabGantry2d(p) => run(p, seconds, dt),
-        AnyPlant::LabGantry3d(p) => run(p, seconds, dt),
-        AnyPlant::Gantry2d(p) => run(p, seconds, dt),
-        AnyPlant::Gantry3d(p) => run(p, seconds, dt),
-        AnyPlant::Boom2d(p) => run(p, seconds, dt),
-        AnyPlant::Boom3d(p) => run(p, seconds, dt),
+        AnyPlant::LabGantry2d(p) => run(p, seconds, dt, adaptive),
+        AnyPlant::LabGantry3d(p) => run(p, seconds, dt, adaptive),
+        AnyPlant::Gantry2d(p) => run(p, seconds, dt, adaptive),
+        AnyPlant::Gantry3d(p) => run(p, seconds, dt, adaptive),
+        AnyPlant::Boom2d(p) => run(p, seconds, dt, adaptive),
+        AnyPlant::Boom3d(p) => run(p, seconds, dt, adaptive),
     }
     .with_context(|| format!("the {kind} exercise faulted"))?;
     Ok(EngineReport {
@@ -63,7 +81,11 @@ fn run<M: Exercise<N>, const N: usize>(
     plant: &Plant<M, N>,
     seconds: f64,
     dt: f64,
+    adaptive: Option<f64>,
 ) -> anyhow::Result<EngineReport> {
+    if let Some(tol) = adaptive {
+        return run_adaptive(plant, seconds, tol);
+    }
     let sea = exercise_sea::<M, N>();
     let steps = (seconds / dt).round() as usize;
     let mut state = plant.model.exercise_initial();
@@ -114,9 +136,54 @@ fn run<M: Exercise<N>, const N: usize>(
         simulated_s: steps as f64 * dt,
         dt_s: dt,
         steps,
+        rhs_evaluations: 4 * steps,
+        wall_s: wall,
         ns_per_rhs: rhs_wall / rhs_calls as f64 * 1e9,
-        ns_per_rk4_step: wall / steps as f64 * 1e9,
+        ns_per_rk4_step: Some(wall / steps as f64 * 1e9),
         simulated_s_per_wall_s: steps as f64 * dt / wall,
+        final_q: state.q.iter().copied().collect(),
+        max_abs_coordinate_rate: max_rate,
+    })
+}
+
+/// The same exercise with the adaptive Dormand-Prince 5(4) pair (the method
+/// of SciPy's `solve_ivp(method="RK45")`), the input a continuous function
+/// of the state.
+fn run_adaptive<M: Exercise<N>, const N: usize>(
+    plant: &Plant<M, N>,
+    seconds: f64,
+    tol: f64,
+) -> anyhow::Result<EngineReport> {
+    let sea = exercise_sea::<M, N>();
+    let mut state = plant.model.exercise_initial();
+    let mut u = vec![0.0; M::ACTUATORS.len()];
+    let mut system = |t: f64, q: &SVector<f64, N>, qd: &SVector<f64, N>| {
+        plant.model.exercise_input(t, q, qd, &mut u);
+        plant.acceleration(t, q, qd, &u, &Environment::with_vessel(sea.state_at(t)))
+    };
+    let dp = DormandPrince45::new(AdaptiveOptions {
+        rtol: tol,
+        atol: tol,
+        max_step: seconds,
+        ..AdaptiveOptions::default()
+    });
+    let mut max_rate: f64 = 0.0;
+    let started = Instant::now();
+    let stats = dp.integrate(&mut system, 0.0, seconds, &mut state, |_, s| {
+        max_rate = max_rate.max(s.qd.amax());
+    })?;
+    let wall = started.elapsed().as_secs_f64();
+    Ok(EngineReport {
+        model: M::KIND.to_string(),
+        integrator: "dopri45",
+        simulated_s: seconds,
+        dt_s: seconds / stats.accepted.max(1) as f64,
+        steps: stats.accepted,
+        rhs_evaluations: stats.evaluations,
+        wall_s: wall,
+        ns_per_rhs: wall / stats.evaluations.max(1) as f64 * 1e9,
+        ns_per_rk4_step: None,
+        simulated_s_per_wall_s: seconds / wall,
         final_q: state.q.iter().copied().collect(),
         max_abs_coordinate_rate: max_rate,
     })

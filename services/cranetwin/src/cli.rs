@@ -65,9 +65,16 @@ pub enum BenchCommand {
         /// Simulated duration, s.
         #[arg(long, default_value_t = 60.0)]
         seconds: f64,
-        /// RK4 step, s.
+        /// RK4 step, s (for dopri45: the output interval is the whole run).
         #[arg(long, default_value_t = 1e-3)]
         dt: f64,
+        /// rk4 (fixed step, input held per step) or dopri45 (adaptive
+        /// Dormand-Prince 5(4), input evaluated continuously).
+        #[arg(long, default_value = "rk4")]
+        integrator: String,
+        /// Relative and absolute tolerance of dopri45.
+        #[arg(long, default_value_t = 1e-8)]
+        tol: f64,
     },
 }
 
@@ -110,8 +117,14 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             let doc = model_cmd::describe(kind.as_deref())?;
             writeln!(out, "{}", serde_json::to_string_pretty(&doc)?)?;
         }
-        Command::Bench(BenchCommand::Engine { model, seconds, dt }) => {
-            let report = bench::engine(&model, seconds, dt)?;
+        Command::Bench(BenchCommand::Engine {
+            model,
+            seconds,
+            dt,
+            integrator,
+            tol,
+        }) => {
+            let report = bench::engine(&model, seconds, dt, &integrator, tol)?;
             writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
         }
     }

@@ -8,7 +8,7 @@ use cranetwin_dynamics::exercise::{exercise_sea, Exercise};
 use cranetwin_dynamics::integrate::Rk4;
 use cranetwin_dynamics::model::*;
 use cranetwin_dynamics::plant::vessel_arrays;
-use cranetwin_dynamics::{CraneModel, Environment, Plant};
+use cranetwin_dynamics::{Environment, Plant};
 use criterion::{criterion_group, criterion_main, Criterion};
 
 fn bench_model<M: Exercise<N>, const N: usize>(c: &mut Criterion, plant: Plant<M, N>) {

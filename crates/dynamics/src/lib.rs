@@ -14,6 +14,7 @@ pub mod integrate;
 pub mod linearize;
 pub mod model;
 pub mod plant;
+pub mod signal;
 pub mod spec;
 pub mod vessel;
 

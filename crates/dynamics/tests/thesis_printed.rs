@@ -482,3 +482,87 @@ fn lab_gantry_3d_printed_m_c_g() {
         }
     }
 }
+
+/// (3.18): the 3-D boom's ground-frame sways from `T_G^0 = T_G^B T_B^0`, as
+/// printed. The printed `δ1` divides by `(p3 − p2)·ẑ`, negative for a
+/// hanging payload, so it is the negative of ours (docs/models.md); `δ2`
+/// is the same.
+#[test]
+fn boom_3d_ground_sway_matches_3_18() {
+    use cranetwin_dynamics::vessel::rotation_zyx;
+    use nalgebra::Vector3;
+    let plant = common::boom_3d();
+    let p = plant.model.clone();
+    let mut rng = common::rng(16);
+    for _ in 0..50 {
+        let (q, _) =
+            common::random_state::<cranetwin_dynamics::model::BoomCrane3dParams, 5>(&mut rng);
+        let mut vessel = random_vessel(&mut rng);
+        vessel.pose.pitch = 0.1 * vessel.pose.roll - 0.05;
+        let (a, b, l, t1, t2) = (q[0], q[1], q[2], q[3], q[4]);
+        let (sa, ca) = a.sin_cos();
+        let (sb, cb) = b.sin_cos();
+        let (s1, c1) = t1.sin_cos();
+        let (s2, c2) = t2.sin_cos();
+        let (lb, ht) = (p.boom_length_m, p.tower_height_m);
+        let p1 = Vector3::new(0.0, 0.0, ht);
+        let p2 = Vector3::new(lb * ca * cb, lb * sa * cb, ht + lb * sb);
+        let p3 = p2 + Vector3::new(-sa * s1 * c2 + ca * s2, ca * s1 * c2 + sa * s2, -c1 * c2) * l;
+        let rot = rotation_zyx(vessel.pose.roll, vessel.pose.pitch, 0.0);
+        let base = Vector3::from(p.base_position_m);
+        let to_g = |x: Vector3<f64>| rot * (base + x) + Vector3::new(0.0, 0.0, vessel.pose.heave);
+        let (g1, g2, g3) = (to_g(p1), to_g(p2), to_g(p3));
+        let rho = |x: Vector3<f64>| Vector3::new(x[0], x[1], 0.0);
+        let r_hat = (rho(g2) - rho(g1)).normalize();
+        let t_hat = Vector3::z().cross(&r_hat);
+        let d = g3 - g2;
+        let delta1_printed = (d.dot(&t_hat) / d.dot(&Vector3::z())).atan();
+        let delta2_printed = (d.dot(&r_hat) / l).asin();
+        let ours = plant.ground_sway(&q, &vessel);
+        assert!(
+            (ours[0] + delta1_printed).abs() < 1e-12,
+            "δ1 {} vs printed {delta1_printed}",
+            ours[0]
+        );
+        assert!(
+            (ours[1] - delta2_printed).abs() < 1e-12,
+            "δ2 {} vs printed {delta2_printed}",
+            ours[1]
+        );
+    }
+}
+
+/// Sec. 3.3.2: the auxiliary ropes give `τ_δ = (d1 − d2) F_δ0 + (d1 + d2) F_δ`
+/// on the lateral sway `δ`, with the printed lever arms `d1`, `d2`.
+#[test]
+fn gantry_3d_auxiliary_rope_torque() {
+    use cranetwin_dynamics::plant::Environment;
+    let plant = common::gantry_3d();
+    let p = plant.model.clone();
+    let (a, b, f0) = (
+        p.spreader_half_width_m,
+        p.pulley_half_width_m,
+        p.auxiliary_rope_pretension_n,
+    );
+    let mut rng = common::rng(17);
+    for _ in 0..50 {
+        let (q, qd) =
+            common::random_state::<cranetwin_dynamics::model::GantryCrane3dParams, 4>(&mut rng);
+        let mut vessel = random_vessel(&mut rng);
+        vessel.pose.pitch = 0.3 * vessel.pose.roll;
+        let (l, delta, psi) = (q[1], q[2], vessel.pose.pitch);
+        let root = |sign: f64| {
+            ((b - a).powi(2) + l * l + sign * 2.0 * l * (b - a) * (psi - delta).sin()).sqrt()
+        };
+        let d1 = b * l * (psi - delta).cos() / root(1.0);
+        let d2 = b * l * (psi - delta).cos() / root(-1.0);
+        let f_delta = 1234.0;
+        let env = Environment::with_vessel(vessel);
+        let e = plant
+            .evaluate(0.0, &q, &qd, &[10.0, -20.0, f_delta], &env)
+            .unwrap();
+        let expected = (d1 - d2) * f0 + (d1 + d2) * f_delta;
+        assert!((e.tau[2] - expected).abs() < 1e-9 * expected.abs().max(1.0));
+        assert_eq!((e.tau[0], e.tau[1], e.tau[3]), (10.0, -20.0, 0.0));
+    }
+}

@@ -56,6 +56,7 @@ fn eval_reports_bad_elements_with_the_field_and_keeps_the_good_ones() {
         {"model": {"kind": "crane_99"}, "q": [0]},
         {"model": {"kind": "gantry_2d"}, "q": [0, 7, 0], "qdot": [0, 0, 0]},
         {"model": {"kind": "lab_gantry_2d"}, "q": [0, 0.1], "vessel": {"pose": {"heave": 1}}},
+        {"model": {"kind": "gantry_2d"}, "q": [0, 7, 0], "u": [0, 0], "tau": [0, 0, 0]},
         {"model": {"kind": "gantry_2d"}, "q": [0, 7, 0]}
     ]"#;
     let run = cranetwin(&["model", "eval"], input);
@@ -73,8 +74,35 @@ fn eval_reports_bad_elements_with_the_field_and_keeps_the_good_ones() {
     assert!(message(4).contains("crane_99"), "{}", message(4));
     assert!(message(5).contains("qdot"), "{}", message(5));
     assert_eq!(field(6).as_deref(), Some("vessel"));
-    assert!(items[7].get("error").is_none());
-    assert!(items[7]["q_ddot"].is_array());
+    assert_eq!(field(7).as_deref(), Some("tau"));
+    assert!(items[8].get("error").is_none());
+    assert!(items[8]["q_ddot"].is_array());
+}
+
+#[test]
+fn eval_takes_generalised_forces_directly() {
+    // The 3-D gantry's δ input passes through the auxiliary ropes; with
+    // `tau` the generalised force is given as is.
+    let input = r#"[
+        {"model": {"kind": "gantry_3d"}, "q": [0, 10, 0, 0], "tau": [100, -196200, 50, 0]},
+        {"model": {"kind": "gantry_3d"}, "q": [0, 10, 0, 0], "u": [100, -196200, 50]}
+    ]"#;
+    let run = cranetwin(&["model", "eval"], input);
+    assert_eq!(run.status, 0, "{}", run.stderr);
+    let out: Value = serde_json::from_str(&run.stdout).unwrap();
+    let tau = |i: usize| -> Vec<f64> {
+        out[i]["tau"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    assert_eq!(tau(0), vec![100.0, -196200.0, 50.0, 0.0]);
+    // Through the ropes at δ = ψ = 0: d1 = d2 = b l / sqrt((b − a)² + l²).
+    let (a, b, l) = (0.5_f64, 4.0_f64, 10.0_f64);
+    let d = b * l / ((b - a).powi(2) + l * l).sqrt();
+    assert!((tau(1)[2] - 2.0 * d * 50.0).abs() < 1e-9);
 }
 
 #[test]

@@ -21,6 +21,10 @@ pub struct EvalInput {
     /// Actuator inputs, one per actuator of the model.
     #[serde(default)]
     pub u: Option<Vec<f64>>,
+    /// Or the generalised forces `τ` directly, one per coordinate (not
+    /// together with `u`).
+    #[serde(default)]
+    pub tau: Option<Vec<f64>>,
     #[serde(default)]
     pub vessel: VesselState,
     /// Horizontal wind velocity in the ground frame, m/s.

@@ -84,6 +84,15 @@ pub struct InertialTerms<S, const N: usize> {
     pub potential: S,
 }
 
+/// How the input of an evaluation is given.
+#[derive(Debug, Clone, Copy)]
+pub enum Input<'a, const N: usize> {
+    /// Actuator values `u`, mapped by `τ = E(q) u + e0(q)`.
+    Actuators(&'a [f64]),
+    /// Generalised forces `τ` directly, one per coordinate.
+    GeneralizedForces(&'a SVector<f64, N>),
+}
+
 /// One full evaluation of the equations of motion at a state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Evaluation<const N: usize> {
@@ -474,11 +483,37 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         u: &[f64],
         env: &Environment<N>,
     ) -> Result<Evaluation<N>, StepError> {
+        self.evaluate_input(t, q, qd, Input::Actuators(u), env)
+    }
+
+    /// Full evaluation with the input given either as actuator values or
+    /// directly as generalised forces `τ`.
+    pub fn evaluate_input(
+        &self,
+        t: f64,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        input: Input<'_, N>,
+        env: &Environment<N>,
+    ) -> Result<Evaluation<N>, StepError> {
         self.check_state(t, q, qd)?;
         let vessel_state = self.effective_vessel(t, &env.vessel)?;
         let vessel = vessel_arrays(&vessel_state);
         let terms = self.inertial_terms(q, qd, &vessel);
-        let tau = self.generalized_input(q, &vessel[0], u);
+        let tau = match input {
+            Input::Actuators(u) => {
+                if !u.iter().all(|v| v.is_finite()) {
+                    return Err(StepError::NonFinite { t, quantity: "u" });
+                }
+                self.generalized_input(q, &vessel[0], u)
+            }
+            Input::GeneralizedForces(tau) => {
+                if !tau.iter().all(|v| v.is_finite()) {
+                    return Err(StepError::NonFinite { t, quantity: "tau" });
+                }
+                *tau
+            }
+        };
         let friction = self.friction_force(qd, true);
         let wind = self.wind_force(&terms.payload_jacobian, env.wind_velocity_m_s);
         let d = SVector::from(env.disturbance);

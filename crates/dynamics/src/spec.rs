@@ -13,7 +13,7 @@ use crate::error::{ParamError, StepError};
 use crate::forces::{CoulombLaw, Friction, WindDrag};
 use crate::linearize::{self, Linearization, OperatingPoint};
 use crate::model::*;
-use crate::plant::{Environment, Plant};
+use crate::plant::{Environment, Input, Plant};
 use crate::vessel::VesselState;
 use crate::CraneModel;
 
@@ -232,23 +232,39 @@ fn inputs_ok(expected: usize, u: &[f64]) -> Result<(), SpecError> {
     }
 }
 
+/// The input of a run-time evaluation.
+#[derive(Debug, Clone, Copy)]
+pub enum DynInput<'a> {
+    /// Actuator values, one per actuator.
+    Actuators(&'a [f64]),
+    /// Generalised forces, one per coordinate.
+    GeneralizedForces(&'a [f64]),
+}
+
 #[allow(clippy::too_many_arguments)]
 fn evaluate_static<M: CraneModel<N>, const N: usize>(
     plant: &Plant<M, N>,
     t: f64,
     q: &[f64],
     qd: &[f64],
-    u: &[f64],
+    input: DynInput<'_>,
     vessel: &VesselState,
     wind: [f64; 2],
     disturbance: &[f64],
 ) -> Result<DynEvaluation, SpecError> {
     let q = nalgebra::SVector::from(fixed::<N>("q", q)?);
     let qd = nalgebra::SVector::from(fixed::<N>("q_dot", qd)?);
-    inputs_ok(plant.inputs(), u)?;
-    if !u.iter().all(|v| v.is_finite()) {
-        return Err(StepError::NonFinite { t, quantity: "u" }.into());
-    }
+    let tau_fixed;
+    let input = match input {
+        DynInput::Actuators(u) => {
+            inputs_ok(plant.inputs(), u)?;
+            Input::Actuators(u)
+        }
+        DynInput::GeneralizedForces(tau) => {
+            tau_fixed = nalgebra::SVector::from(fixed::<N>("tau", tau)?);
+            Input::GeneralizedForces(&tau_fixed)
+        }
+    };
     let env = Environment {
         vessel: *vessel,
         wind_velocity_m_s: wind,
@@ -265,7 +281,7 @@ fn evaluate_static<M: CraneModel<N>, const N: usize>(
         }
         .into());
     }
-    let e = plant.evaluate(t, &q, &qd, u, &env)?;
+    let e = plant.evaluate_input(t, &q, &qd, input, &env)?;
     let row_major = (0..N)
         .flat_map(|i| (0..N).map(move |j| (i, j)))
         .map(|(i, j)| e.mass_matrix[(i, j)])
@@ -352,12 +368,12 @@ impl AnyPlant {
         t: f64,
         q: &[f64],
         qd: &[f64],
-        u: &[f64],
+        input: DynInput<'_>,
         vessel: &VesselState,
         wind_velocity_m_s: [f64; 2],
         disturbance: &[f64],
     ) -> Result<DynEvaluation, SpecError> {
-        dispatch!(self, p => evaluate_static(p, t, q, qd, u, vessel, wind_velocity_m_s, disturbance))
+        dispatch!(self, p => evaluate_static(p, t, q, qd, input, vessel, wind_velocity_m_s, disturbance))
     }
 
     /// Linearises about an operating point.

@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Context};
 use cranetwin_api::model::{EvalInput, EvalOutput, FieldError, LinearizeInput, LinearizeOutput};
-use cranetwin_dynamics::spec::{LinearizationMethod, ModelSpec, SpecError, MODEL_KINDS};
+use cranetwin_dynamics::spec::{DynInput, LinearizationMethod, ModelSpec, SpecError, MODEL_KINDS};
 use cranetwin_dynamics::StepError;
 use serde_json::{json, Value};
 
@@ -35,12 +35,23 @@ fn eval_one(input: &EvalInput) -> Result<EvalOutput, FieldError> {
         .clone()
         .unwrap_or_else(|| vec![0.0; plant.actuators().len()]);
     let d = input.disturbance.clone().unwrap_or(zeros);
+    let given = match (&input.u, &input.tau) {
+        (Some(_), Some(_)) => {
+            return Err(FieldError {
+                field: Some("tau".into()),
+                message: "give either u (actuator inputs) or tau (generalised forces), not both"
+                    .into(),
+            })
+        }
+        (_, Some(tau)) => DynInput::GeneralizedForces(tau),
+        _ => DynInput::Actuators(&u),
+    };
     let e = plant
         .evaluate(
             input.t_s,
             &input.q,
             &qd,
-            &u,
+            given,
             &input.vessel,
             input.wind_velocity_m_s,
             &d,

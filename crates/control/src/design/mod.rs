@@ -1,0 +1,9 @@
+//! Controller design maths. Every routine states its equation, its
+//! preconditions and each way it fails; its tests put the solution back
+//! into the equation.
+
+mod lyapunov;
+mod riccati;
+
+pub use lyapunov::{lyapunov, LyapunovError};
+pub use riccati::{care, CareSolution, RiccatiError};

@@ -1,0 +1,8 @@
+//! # cranetwin-control
+//!
+//! Design maths (Riccati and Lyapunov equations), reference planners and
+//! the controllers that drive the crane models of `cranetwin-dynamics`.
+//! Pure computation: no I/O, no async. SI units, radians.
+
+pub mod design;
+pub mod reference;

@@ -169,7 +169,10 @@ pub fn care(
     let k = &r_inv_bt * &x;
     let acl = a - b * &k;
     let closed_loop_abscissa = abscissa(&acl);
-    if !(closed_loop_abscissa < 0.0) || !x.iter().all(|v| v.is_finite()) {
+    if closed_loop_abscissa.is_nan()
+        || closed_loop_abscissa >= 0.0
+        || !x.iter().all(|v| v.is_finite())
+    {
         return Err(RiccatiError::NotStabilizable);
     }
     let scale = q.amax().max(x.amax() * a.amax()).max(f64::MIN_POSITIVE);

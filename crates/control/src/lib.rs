@@ -4,5 +4,8 @@
 //! the controllers that drive the crane models of `cranetwin-dynamics`.
 //! Pure computation: no I/O, no async. SI units, radians.
 
+pub mod controller;
 pub mod design;
+pub mod nominal;
 pub mod reference;
+pub mod smc;

@@ -1,0 +1,48 @@
+//! The controller's own model of the plant: nominal parameters (which may
+//! differ from the plant's), evaluated at the measured state.
+
+use cranetwin_dynamics::plant::vessel_arrays;
+use cranetwin_dynamics::{CraneModel, Plant};
+use nalgebra::{DMatrix, DVector, SVector};
+
+use crate::controller::{ControlError, Measurement};
+
+/// `M(q)`, `φ(q, q̇)` (inertial, Coriolis, vessel and gravity terms, no
+/// friction) and the input map `E(q)`, `e0(q)` (first `m` columns) of the
+/// nominal model, with `M q̈ + φ = E u + e0`.
+#[derive(Debug, Clone)]
+pub struct NominalTerms {
+    pub mass_matrix: DMatrix<f64>,
+    pub phi: DVector<f64>,
+    pub input_map: DMatrix<f64>,
+    pub input_offset: DVector<f64>,
+}
+
+/// Evaluates the nominal model. With `use_vessel = false` the controller
+/// ignores the vessel's motion (a crane without a motion sensor).
+pub fn nominal_terms<M: CraneModel<N>, const N: usize>(
+    model: &Plant<M, N>,
+    m: &Measurement<N>,
+    use_vessel: bool,
+) -> Result<NominalTerms, ControlError> {
+    model.check_state(m.t, &m.q, &m.qd)?;
+    let vessel = if use_vessel {
+        model.effective_vessel(m.t, &m.vessel)?
+    } else {
+        cranetwin_dynamics::VesselState::STILL
+    };
+    let arrays = vessel_arrays(&vessel);
+    let terms = model.inertial_terms(&m.q, &m.qd, &arrays);
+    let (e, e0) = model.model.input_map(&m.q, &arrays[0]);
+    let inputs = M::ACTUATORS.len();
+    Ok(NominalTerms {
+        mass_matrix: DMatrix::from_fn(N, N, |i, j| terms.mass_matrix[(i, j)]),
+        phi: DVector::from_fn(N, |i, _| terms.bias[i]),
+        input_map: DMatrix::from_fn(N, inputs, |i, j| e[(i, j)]),
+        input_offset: DVector::from_fn(N, |i, _| e0[i]),
+    })
+}
+
+pub(crate) fn sv_to_dv<const N: usize>(v: &SVector<f64, N>) -> DVector<f64> {
+    DVector::from_fn(N, |i, _| v[i])
+}

@@ -4,6 +4,7 @@
 //! the controllers that drive the crane models of `cranetwin-dynamics`.
 //! Pure computation: no I/O, no async. SI units, radians.
 
+pub mod baseline;
 pub mod controller;
 pub mod design;
 pub mod nominal;

@@ -46,3 +46,31 @@ pub fn nominal_terms<M: CraneModel<N>, const N: usize>(
 pub(crate) fn sv_to_dv<const N: usize>(v: &SVector<f64, N>) -> DVector<f64> {
     DVector::from_fn(N, |i, _| v[i])
 }
+
+/// The actuator inputs that hold the nominal model still at `q` against
+/// gravity: solves `E_a(q) u = φ_a(q, 0) − e0_a(q)` over the actuated rows
+/// (least squares if `E_a` is not square).
+pub fn gravity_feedforward<M: CraneModel<N>, const N: usize>(
+    model: &Plant<M, N>,
+    t: f64,
+    q: &SVector<f64, N>,
+) -> Result<DVector<f64>, ControlError> {
+    let m = Measurement {
+        t,
+        q: *q,
+        qd: SVector::zeros(),
+        vessel: cranetwin_dynamics::VesselState::STILL,
+    };
+    let nt = nominal_terms(model, &m, false)?;
+    let inputs = M::ACTUATORS.len();
+    let actuated: Vec<usize> = (0..N).filter(|i| M::COORDINATES[*i].actuated).collect();
+    let e_a = DMatrix::from_fn(actuated.len(), inputs, |r, c| {
+        nt.input_map[(actuated[r], c)]
+    });
+    let rhs = DVector::from_fn(actuated.len(), |r, _| {
+        nt.phi[actuated[r]] - nt.input_offset[actuated[r]]
+    });
+    e_a.svd(true, true)
+        .solve(&rhs, 1e-12)
+        .map_err(|_| ControlError::SingularInputGain { t })
+}

@@ -10,3 +10,4 @@ pub mod design;
 pub mod nominal;
 pub mod reference;
 pub mod smc;
+pub mod super_twisting;

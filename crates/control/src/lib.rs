@@ -7,6 +7,7 @@
 pub mod baseline;
 pub mod controller;
 pub mod design;
+pub mod fuzzy;
 pub mod nominal;
 pub mod reference;
 pub mod smc;

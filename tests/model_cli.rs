@@ -185,3 +185,73 @@ fn describe_lists_every_model_with_thesis_parameters() {
     assert_eq!(run.status, 2);
     assert!(run.stderr.contains("unknown model kind"));
 }
+
+#[test]
+fn simulate_writes_the_trajectory_and_metrics_of_a_scenario() {
+    let dir = std::env::temp_dir().join(format!("cranetwin-simulate-{}", std::process::id()));
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/4.4.4-afsmc-lab-gantry-2d.json"
+    );
+    let run = cranetwin(&["simulate", scenario, "--out", dir.to_str().unwrap()], "");
+    assert_eq!(run.status, 0, "{}", run.stderr);
+    let printed: Value = serde_json::from_str(&run.stdout).unwrap();
+    let written: Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("afsmc-lab-gantry-2d.metrics.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(printed, written);
+    assert_eq!(printed["controller"], "adaptive_fuzzy_smc");
+    assert!(
+        printed["coordinates"][0]["final_error"]
+            .as_f64()
+            .unwrap()
+            .abs()
+            < 0.02
+    );
+    let csv = std::fs::read_to_string(dir.join("afsmc-lab-gantry-2d.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert!(lines
+        .next()
+        .unwrap()
+        .starts_with("t_s,x,phi,x_dot,phi_dot,x_ref,phi_ref,u_force_x,"));
+    // 12 s at 1 ms, every 10th step: 1201 rows.
+    assert_eq!(lines.count(), 1201);
+    // Same file, same bytes.
+    let again = cranetwin(&["simulate", scenario, "--out", dir.to_str().unwrap()], "");
+    assert_eq!(again.status, 0);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("afsmc-lab-gantry-2d.csv")).unwrap(),
+        csv
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn simulate_rejects_a_bad_scenario_with_the_field() {
+    let dir = std::env::temp_dir().join(format!("cranetwin-simulate-bad-{}", std::process::id()));
+    let path = dir.join("bad.json");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        &path,
+        r#"{"name": "bad", "model": {"kind": "gantry_2d"}, "initial": {"q": [0, 7]}, "duration_s": 1,
+            "reference": [], "controller": {"law": {"kind": "open_loop"}}}"#,
+    )
+    .unwrap();
+    let run = cranetwin(
+        &[
+            "simulate",
+            path.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+        ],
+        "",
+    );
+    assert_eq!(run.status, 2);
+    assert!(
+        run.stderr.contains("initial.q: expected 3 values, got 2"),
+        "{}",
+        run.stderr
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

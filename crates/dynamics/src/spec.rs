@@ -95,6 +95,20 @@ macro_rules! models {
             };
         }
 
+        $(
+            impl TryFrom<AnyPlant> for Plant<$params, $n> {
+                type Error = AnyPlant;
+                /// The statically typed plant, or the `AnyPlant` back if it
+                /// is of another kind.
+                fn try_from(p: AnyPlant) -> Result<Self, AnyPlant> {
+                    match p {
+                        AnyPlant::$variant(p) => Ok(p),
+                        other => Err(other),
+                    }
+                }
+            }
+        )*
+
         impl AnyPlant {
             pub fn kind(&self) -> &'static str {
                 match self { $( AnyPlant::$variant(_) => $kind, )* }

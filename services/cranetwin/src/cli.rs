@@ -29,6 +29,15 @@ pub enum Command {
     /// Measure speed.
     #[command(subcommand)]
     Bench(BenchCommand),
+    /// Run a scenario file as fast as the machine allows; write the
+    /// trajectory (CSV) and the metrics (JSON), print the metrics.
+    Simulate {
+        /// Scenario file (JSON), e.g. scenarios/4.4.4-afsmc-lab-gantry-2d.json.
+        file: PathBuf,
+        /// Directory for NAME.csv and NAME.metrics.json.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
 }
 
 #[derive(Debug, Subcommand)]
@@ -116,6 +125,16 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Model(ModelCommand::Describe { kind }) => {
             let doc = model_cmd::describe(kind.as_deref())?;
             writeln!(out, "{}", serde_json::to_string_pretty(&doc)?)?;
+        }
+        Command::Simulate { file, out: dir } => {
+            let text = read_input(Some(file.clone()))?;
+            let (metrics, faulted) = crate::simulate::simulate(&text, &dir)
+                .with_context(|| format!("scenario {}", file.display()))?;
+            writeln!(out, "{}", serde_json::to_string_pretty(&metrics)?)?;
+            if faulted {
+                eprintln!("cranetwin: the run faulted; see \"fault\" in the metrics");
+                return Ok(ExitCode::from(1));
+            }
         }
         Command::Bench(BenchCommand::Engine {
             model,

@@ -1,11 +1,13 @@
 //! `cranetwin`: digital twins of cranes on moving vessels.
 //!
 //! Today the binary inspects plants (`model eval`, `model linearize`,
-//! `model describe`) and benchmarks the dynamics engine (`bench engine`).
+//! `model describe`), runs scenario files (`simulate`) and benchmarks the
+//! dynamics engine (`bench engine`).
 
 mod bench;
 mod cli;
 mod model_cmd;
+mod simulate;
 
 use clap::Parser;
 

@@ -1,0 +1,451 @@
+//! From a scenario's data to the objects that run: references, the
+//! environment signals and the sampled controller. Every error names the
+//! field it is about.
+
+use cranetwin_control::baseline::{Lqr, OpenLoop, Pid};
+use cranetwin_control::controller::{ActuatorLimits, Controller, Sampled};
+use cranetwin_control::fuzzy::{AdaptiveFuzzySlidingMode, AfsmcGains, RuleBase};
+use cranetwin_control::reference::{
+    JerkLimited, PlanError, Profile, RefPoint, SmoothStep, TanhPath, TransferChannel,
+    TransferProfile, ZeroVibration,
+};
+use cranetwin_control::smc::{SlidingMode, SlidingModeGains};
+use cranetwin_control::super_twisting::{
+    ObserverGains, SuperTwisting, SuperTwistingGains, VelocityObserver,
+};
+use cranetwin_dynamics::signal::{Exogenous, Signal};
+use cranetwin_dynamics::spec::AnyPlant;
+use cranetwin_dynamics::vessel::StillVessel;
+use cranetwin_dynamics::{CraneModel, Friction, Plant};
+use nalgebra::{DMatrix, DVector, SVector};
+use thiserror::Error;
+
+use crate::scenario::{
+    ControllerSpec, LawSpec, ReferenceSpec, Scenario, SeaSpec, TanhChannelSpec, TransferChannelSpec,
+};
+
+/// A scenario that cannot be run as written.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{field}: {reason}")]
+pub struct BuildError {
+    pub field: String,
+    pub reason: String,
+}
+
+impl BuildError {
+    pub fn new(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+}
+
+fn plan(field: String) -> impl FnOnce(PlanError) -> BuildError {
+    move |e| BuildError::new(format!("{field}.{}", e.field), e.reason)
+}
+
+/// A profile started at `start_s`.
+pub struct Delayed<P> {
+    pub inner: P,
+    pub start_s: f64,
+}
+
+impl<P: Profile> Profile for Delayed<P> {
+    fn at(&self, t: f64) -> RefPoint {
+        self.inner.at(t - self.start_s)
+    }
+    fn duration(&self) -> f64 {
+        self.start_s + self.inner.duration()
+    }
+}
+
+struct Constant(f64);
+
+impl Profile for Constant {
+    fn at(&self, _t: f64) -> RefPoint {
+        RefPoint {
+            position: self.0,
+            ..Default::default()
+        }
+    }
+    fn duration(&self) -> f64 {
+        0.0
+    }
+}
+
+pub type BoxedProfile = Box<dyn Profile + Send + Sync>;
+
+fn delayed<P: Profile + Send + Sync + 'static>(p: P, start_s: f64) -> BoxedProfile {
+    Box::new(Delayed { inner: p, start_s })
+}
+
+/// The reference of coordinate `i`.
+pub fn reference(i: usize, spec: &ReferenceSpec) -> Result<BoxedProfile, BuildError> {
+    let field = format!("reference[{i}]");
+    let start_ok = |s: f64| {
+        if s.is_finite() && s >= 0.0 {
+            Ok(())
+        } else {
+            Err(BuildError::new(
+                format!("{field}.start_s"),
+                format!("must be a non-negative finite number, got {s}"),
+            ))
+        }
+    };
+    Ok(match *spec {
+        ReferenceSpec::Hold { value } => {
+            if !value.is_finite() {
+                return Err(BuildError::new(format!("{field}.value"), "must be finite"));
+            }
+            Box::new(Constant(value))
+        }
+        ReferenceSpec::SmoothStep {
+            from,
+            to,
+            duration_s,
+            start_s,
+        } => {
+            start_ok(start_s)?;
+            delayed(
+                SmoothStep::new(from, to, duration_s).map_err(plan(field.clone()))?,
+                start_s,
+            )
+        }
+        ReferenceSpec::JerkLimited {
+            from,
+            to,
+            max_velocity,
+            max_acceleration,
+            max_jerk,
+            zv_rope_length_m,
+            gravity_m_s2,
+            start_s,
+        } => {
+            start_ok(start_s)?;
+            let p = JerkLimited::new(from, to, max_velocity, max_acceleration, max_jerk)
+                .map_err(plan(field.clone()))?;
+            match zv_rope_length_m {
+                Some(l) => delayed(
+                    ZeroVibration::for_pendulum(p, l, gravity_m_s2).map_err(plan(field.clone()))?,
+                    start_s,
+                ),
+                None => delayed(p, start_s),
+            }
+        }
+        ReferenceSpec::Transfer {
+            channel,
+            lower_rope_m,
+            upper_rope_m,
+            hoist_rate_m_s,
+            cart_speed_m_s,
+            travel_m,
+            start_s,
+        } => {
+            start_ok(start_s)?;
+            let t = TransferProfile {
+                lower_rope_m,
+                upper_rope_m,
+                hoist_rate_m_s,
+                cart_speed_m_s,
+                travel_m,
+            };
+            t.validate().map_err(plan(field.clone()))?;
+            let ch = match channel {
+                TransferChannelSpec::Cart => TransferChannel::Cart,
+                TransferChannelSpec::Rope => TransferChannel::Rope,
+            };
+            delayed(t.channel(ch), start_s)
+        }
+        ReferenceSpec::TanhPath {
+            channel,
+            x_start_m,
+            x_end_m,
+            duration_s,
+            steepness_per_m,
+            start_s,
+        } => {
+            start_ok(start_s)?;
+            let p = TanhPath {
+                x_start_m,
+                x_end_m,
+                duration_s,
+                steepness_per_m,
+            };
+            p.validate().map_err(plan(field.clone()))?;
+            match channel {
+                TanhChannelSpec::X => delayed(p.x(), start_s),
+                TanhChannelSpec::Y => delayed(p.y(), start_s),
+            }
+        }
+    })
+}
+
+/// The sea, wind and disturbances.
+pub fn exogenous<const N: usize>(s: &Scenario) -> Result<Exogenous<N>, BuildError> {
+    let vessel: Box<dyn cranetwin_dynamics::VesselMotion + Send + Sync> = match &s.sea {
+        SeaSpec::Still => Box::new(StillVessel),
+        SeaSpec::Regular { waves } => Box::new(waves.clone()),
+    };
+    let mut x = Exogenous::with_vessel(vessel);
+    if let Some(w) = &s.wind_velocity_m_s {
+        x.wind_velocity_m_s = w.clone();
+    }
+    if let Some(d) = &s.disturbance {
+        if d.len() != N {
+            return Err(BuildError::new(
+                "disturbance",
+                format!("expected {N} signals (one per coordinate), got {}", d.len()),
+            ));
+        }
+        x.disturbance = std::array::from_fn(|i| d[i].clone());
+    }
+    x.validate()
+        .map_err(|e| BuildError::new(e.field, e.reason))?;
+    Ok(x)
+}
+
+fn matrix(field: &str, rows: &[Vec<f64>], r: usize, c: usize) -> Result<DMatrix<f64>, BuildError> {
+    if rows.len() != r || rows.iter().any(|row| row.len() != c) {
+        return Err(BuildError::new(
+            field,
+            format!("expected {r} rows of {c} values"),
+        ));
+    }
+    if rows.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(BuildError::new(field, "values must be finite"));
+    }
+    Ok(DMatrix::from_fn(r, c, |i, j| rows[i][j]))
+}
+
+fn vector(field: &str, v: &[f64], n: usize) -> Result<DVector<f64>, BuildError> {
+    if v.len() != n {
+        return Err(BuildError::new(
+            field,
+            format!("expected {n} values, got {}", v.len()),
+        ));
+    }
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err(BuildError::new(field, "values must be finite"));
+    }
+    Ok(DVector::from_column_slice(v))
+}
+
+fn positive(field: &str, v: f64) -> Result<(), BuildError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(BuildError::new(
+            field,
+            format!("must be a positive finite number, got {v}"),
+        ))
+    }
+}
+
+/// The controller's nominal model: the given spec (of the plant's kind) or
+/// the plant itself without friction.
+fn nominal<M: CraneModel<N>, const N: usize>(
+    spec: &ControllerSpec,
+    plant: &Plant<M, N>,
+) -> Result<Plant<M, N>, BuildError>
+where
+    Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,
+{
+    match &spec.nominal {
+        None => {
+            let mut p = plant.clone();
+            p.friction = Friction::none();
+            Ok(p)
+        }
+        Some(ms) => {
+            let any = ms.build().map_err(|e| {
+                BuildError::new(format!("controller.nominal.{}", e.field), e.reason)
+            })?;
+            Plant::<M, N>::try_from(any).map_err(|other| {
+                BuildError::new(
+                    "controller.nominal.kind",
+                    format!("must be the plant's kind {}, got {}", M::KIND, other.kind()),
+                )
+            })
+        }
+    }
+}
+
+/// The sampled controller of a scenario.
+pub fn controller<M: CraneModel<N>, const N: usize>(
+    spec: &ControllerSpec,
+    plant: &Plant<M, N>,
+    initial_q: &SVector<f64, N>,
+) -> Result<Sampled<N>, BuildError>
+where
+    Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,
+{
+    let m = M::ACTUATORS.len();
+    positive("controller.period_s", spec.period_s)?;
+    let mut limits = ActuatorLimits::none(m);
+    if let Some(v) = &spec.limits.magnitude {
+        limits.magnitude = vector("controller.limits.magnitude", v, m)?
+            .iter()
+            .copied()
+            .collect();
+    }
+    if let Some(v) = &spec.limits.rate_per_s {
+        limits.rate_per_s = vector("controller.limits.rate_per_s", v, m)?
+            .iter()
+            .copied()
+            .collect();
+    }
+    if limits
+        .magnitude
+        .iter()
+        .chain(limits.rate_per_s.iter())
+        .any(|v| *v <= 0.0)
+    {
+        return Err(BuildError::new(
+            "controller.limits",
+            "limits must be positive",
+        ));
+    }
+    let nom = nominal(spec, plant)?;
+    let law: Box<dyn Controller<N>> = match &spec.law {
+        LawSpec::OpenLoop => Box::new(OpenLoop::new(nom)),
+        LawSpec::Pid { gains } => {
+            if gains.len() != m {
+                return Err(BuildError::new(
+                    "controller.law.gains",
+                    format!("expected {m} gain sets, got {}", gains.len()),
+                ));
+            }
+            Box::new(Pid::new(nom, gains.iter().map(|g| (*g).into()).collect()))
+        }
+        LawSpec::Lqr {
+            operating_q,
+            q_diag,
+            r_diag,
+        } => {
+            let q0 = vector("controller.law.operating_q", operating_q, N)?;
+            let qd = vector("controller.law.q_diag", q_diag, 2 * N)?;
+            let rd = vector("controller.law.r_diag", r_diag, m)?;
+            let lqr = Lqr::design(
+                nom,
+                SVector::from_fn(|i, _| q0[i]),
+                &DMatrix::from_diagonal(&qd),
+                &DMatrix::from_diagonal(&rd),
+            )
+            .map_err(|e| BuildError::new("controller.law", e.to_string()))?;
+            Box::new(lqr)
+        }
+        LawSpec::Smc {
+            gamma,
+            lambda,
+            phi,
+            uncertainty_bound,
+            eta,
+            boundary_layer,
+            use_vessel,
+        } => {
+            let gains = SlidingModeGains {
+                gamma: matrix("controller.law.gamma", gamma, m, N)?,
+                lambda: matrix("controller.law.lambda", lambda, m, N)?,
+                phi: matrix("controller.law.phi", phi, m, m)?,
+                uncertainty_bound: *uncertainty_bound,
+                eta: *eta,
+                boundary_layer: *boundary_layer,
+            };
+            Box::new(SlidingMode::new(nom, gains, *use_vessel))
+        }
+        LawSpec::Afsmc {
+            gamma,
+            lambda,
+            gamma_f,
+            gamma_g,
+            g_lower,
+            phi,
+            k,
+            theta_f_bounds,
+            theta_g_bounds,
+            theta_f0,
+            theta_g0,
+            boundary_layer,
+        } => {
+            if m != 1 {
+                return Err(BuildError::new(
+                    "controller.law.kind",
+                    "afsmc drives one actuator (the thesis's case)",
+                ));
+            }
+            positive("controller.law.g_lower", *g_lower)?;
+            if theta_g_bounds[0] <= 0.0 || theta_g_bounds[0] > theta_g_bounds[1] {
+                return Err(BuildError::new(
+                    "controller.law.theta_g_bounds",
+                    "must be [low, high] with 0 < low ≤ high",
+                ));
+            }
+            let gains = AfsmcGains {
+                gamma: vector("controller.law.gamma", gamma, N)?,
+                lambda: vector("controller.law.lambda", lambda, N)?,
+                gamma_f: *gamma_f,
+                gamma_g: *gamma_g,
+                g_lower: *g_lower,
+                phi: *phi,
+                k: *k,
+                theta_f_bounds: (theta_f_bounds[0], theta_f_bounds[1]),
+                theta_g_bounds: (theta_g_bounds[0], theta_g_bounds[1]),
+                theta_f0: *theta_f0,
+                theta_g0: *theta_g0,
+                boundary_layer: *boundary_layer,
+            };
+            Box::new(AdaptiveFuzzySlidingMode::<N>::new(
+                RuleBase::thesis(),
+                gains,
+            ))
+        }
+        LawSpec::SuperTwisting {
+            gamma,
+            lambda,
+            rho,
+            mu,
+            observer,
+        } => {
+            let gains = SuperTwistingGains {
+                gamma: matrix("controller.law.gamma", gamma, m, N)?,
+                lambda: matrix("controller.law.lambda", lambda, m, N)?,
+                rho: vector("controller.law.rho", rho, m)?
+                    .iter()
+                    .copied()
+                    .collect(),
+                mu: vector("controller.law.mu", mu, m)?
+                    .iter()
+                    .copied()
+                    .collect(),
+            };
+            match observer {
+                None => Box::new(SuperTwisting::<M, N>::new(gains)),
+                Some(o) => {
+                    positive("controller.law.observer.psi_m", o.psi_m)?;
+                    let x2 = match &o.initial_velocity_estimate {
+                        Some(v) => {
+                            vector("controller.law.observer.initial_velocity_estimate", v, N)?
+                        }
+                        None => DVector::zeros(N),
+                    };
+                    // Positions are measured: the observer starts there.
+                    let obs = VelocityObserver::new(
+                        nom,
+                        ObserverGains::from_bound(N, o.psi_m),
+                        *initial_q,
+                        SVector::from_fn(|i, _| x2[i]),
+                        o.substeps,
+                    );
+                    Box::new(SuperTwisting::with_observer(gains, obs))
+                }
+            }
+        }
+    };
+    Ok(Sampled::new(law, spec.period_s, limits))
+}
+
+/// Zero signals, for coordinates without a disturbance.
+pub fn zero_signals<const N: usize>() -> [Signal; N] {
+    std::array::from_fn(|_| Signal::zero())
+}

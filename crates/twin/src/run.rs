@@ -1,0 +1,265 @@
+//! Running a scenario: RK4 at the scenario's step, the controller sampled
+//! at its own period with zero-order hold, every step recorded. Same
+//! scenario, same output, bit for bit: nothing here reads a clock or a
+//! random source.
+
+use cranetwin_control::controller::{Measurement, Setpoint};
+use cranetwin_dynamics::integrate::{Rk4, State};
+use cranetwin_dynamics::spec::AnyPlant;
+use cranetwin_dynamics::{CraneModel, Environment, Plant};
+use nalgebra::SVector;
+use serde::Serialize;
+use thiserror::Error;
+
+use crate::build::{self, BuildError};
+use crate::scenario::Scenario;
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Build(#[from] BuildError),
+}
+
+/// Why a run stopped early.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Fault {
+    pub t_s: f64,
+    pub reason: String,
+}
+
+/// Every step of a run, row-major: `t, q…, q_dot…, q_ref…, u…, sway δ1,
+/// δ2, signals…` (see `columns`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunOutput {
+    pub scenario: String,
+    pub model: String,
+    pub controller: String,
+    pub coordinates: Vec<String>,
+    pub actuators: Vec<String>,
+    pub signal_names: Vec<String>,
+    pub columns: Vec<String>,
+    pub rows: Vec<f64>,
+    /// When the last reference comes to rest, s.
+    pub reference_end_s: f64,
+    pub fault: Option<Fault>,
+    pub record_every: usize,
+    pub surface_band: f64,
+}
+
+impl RunOutput {
+    pub fn width(&self) -> usize {
+        self.columns.len()
+    }
+
+    pub fn len(&self) -> usize {
+        self.rows.len() / self.width()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.rows.is_empty()
+    }
+
+    pub fn row(&self, k: usize) -> &[f64] {
+        let w = self.width();
+        &self.rows[k * w..(k + 1) * w]
+    }
+
+    /// The values of one column over the run.
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let c = self.columns.iter().position(|n| n == name)?;
+        Some((0..self.len()).map(|k| self.row(k)[c]).collect())
+    }
+}
+
+/// Runs a scenario to its end or to the first fault.
+pub fn run_scenario(s: &Scenario) -> Result<RunOutput, RunError> {
+    let plant = s
+        .model
+        .build()
+        .map_err(|e| BuildError::new(format!("model.{}", e.field), e.reason))?;
+    match plant {
+        AnyPlant::LabGantry2d(p) => run(s, p),
+        AnyPlant::LabGantry3d(p) => run(s, p),
+        AnyPlant::Gantry2d(p) => run(s, p),
+        AnyPlant::Gantry3d(p) => run(s, p),
+        AnyPlant::Boom2d(p) => run(s, p),
+        AnyPlant::Boom3d(p) => run(s, p),
+    }
+}
+
+fn check_positive(field: &str, v: f64) -> Result<(), BuildError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(BuildError::new(
+            field,
+            format!("must be a positive finite number, got {v}"),
+        ))
+    }
+}
+
+fn run<M: CraneModel<N>, const N: usize>(
+    s: &Scenario,
+    mut plant: Plant<M, N>,
+) -> Result<RunOutput, RunError>
+where
+    Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,
+{
+    check_positive("duration_s", s.duration_s)?;
+    check_positive("step_s", s.step_s)?;
+    if s.record_every == 0 {
+        return Err(BuildError::new("record_every", "must be at least 1").into());
+    }
+    if s.initial.q.len() != N {
+        return Err(BuildError::new(
+            "initial.q",
+            format!("expected {N} values, got {}", s.initial.q.len()),
+        )
+        .into());
+    }
+    let qd0 = s.initial.q_dot.clone().unwrap_or_else(|| vec![0.0; N]);
+    if qd0.len() != N {
+        return Err(BuildError::new(
+            "initial.q_dot",
+            format!("expected {N} values, got {}", qd0.len()),
+        )
+        .into());
+    }
+    let mut state = State::<N> {
+        q: SVector::from_fn(|i, _| s.initial.q[i]),
+        qd: SVector::from_fn(|i, _| qd0[i]),
+    };
+    plant
+        .check_state(0.0, &state.q, &state.qd)
+        .map_err(|e| BuildError::new("initial", e.to_string()))?;
+    if s.reference.len() != N {
+        return Err(BuildError::new(
+            "reference",
+            format!(
+                "expected {N} references (one per coordinate), got {}",
+                s.reference.len()
+            ),
+        )
+        .into());
+    }
+    let refs = s
+        .reference
+        .iter()
+        .enumerate()
+        .map(|(i, r)| build::reference(i, r))
+        .collect::<Result<Vec<_>, _>>()?;
+    let exo = build::exogenous::<N>(s)?;
+    let mut changes = s.payload_changes.clone();
+    for (i, c) in changes.iter().enumerate() {
+        if !(c.t_s.is_finite() && c.t_s >= 0.0) {
+            return Err(BuildError::new(
+                format!("payload_changes[{i}].t_s"),
+                "must be a non-negative finite time",
+            )
+            .into());
+        }
+        let mut probe = plant.model.clone();
+        probe
+            .set_payload_mass(c.mass_kg)
+            .map_err(|e| BuildError::new(format!("payload_changes[{i}].mass_kg"), e.reason))?;
+    }
+    changes.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+    let mut ctl = build::controller(&s.controller, &plant, &state.q)?;
+
+    let coordinates: Vec<String> = M::COORDINATES.iter().map(|c| c.name.to_string()).collect();
+    let actuators: Vec<String> = M::ACTUATORS.iter().map(|a| a.name.to_string()).collect();
+    let signal_names = ctl.law().signal_names();
+    let mut columns = vec!["t_s".to_string()];
+    columns.extend(coordinates.iter().cloned());
+    columns.extend(coordinates.iter().map(|c| format!("{c}_dot")));
+    columns.extend(coordinates.iter().map(|c| format!("{c}_ref")));
+    columns.extend(actuators.iter().map(|a| format!("u_{a}")));
+    columns.push("sway_delta1_rad".into());
+    columns.push("sway_delta2_rad".into());
+    columns.extend(signal_names.iter().cloned());
+    let width = columns.len();
+
+    let h = s.step_s;
+    let steps = (s.duration_s / h).round() as usize;
+    let mut rows = Vec::with_capacity((steps + 1) * width);
+    let mut next_change = 0;
+    let mut fault = None;
+    let mut cached_t = f64::NAN;
+    let mut cached_env = Environment::<N>::calm();
+    let inputs = actuators.len();
+    let mut u_held = vec![0.0; inputs];
+    for k in 0..=steps {
+        let t = k as f64 * h;
+        while next_change < changes.len() && changes[next_change].t_s <= t {
+            // Validated above.
+            let _ = plant.model.set_payload_mass(changes[next_change].mass_kg);
+            next_change += 1;
+        }
+        let env = exo.at(t);
+        let r: Vec<_> = refs.iter().map(|p| p.at(t)).collect();
+        let sp = Setpoint {
+            q: SVector::from_fn(|i, _| r[i].position),
+            qd: SVector::from_fn(|i, _| r[i].velocity),
+            qdd: SVector::from_fn(|i, _| r[i].acceleration),
+        };
+        let m = Measurement {
+            t,
+            q: state.q,
+            qd: state.qd,
+            vessel: env.vessel,
+        };
+        match ctl.output(&m, &sp) {
+            Ok(u) => u_held.copy_from_slice(u),
+            Err(e) => {
+                fault = Some(Fault {
+                    t_s: t,
+                    reason: format!("controller: {e}"),
+                });
+            }
+        }
+        let vessel = plant.effective_vessel(t, &env.vessel).unwrap_or(env.vessel);
+        let sway = plant.ground_sway(&state.q, &vessel);
+        rows.push(t);
+        rows.extend(state.q.iter());
+        rows.extend(state.qd.iter());
+        rows.extend(sp.q.iter());
+        rows.extend(u_held.iter());
+        rows.extend(sway);
+        let sig = ctl.law().signals();
+        for j in 0..signal_names.len() {
+            rows.push(sig.get(j).copied().unwrap_or(f64::NAN));
+        }
+        if fault.is_some() || k == steps {
+            break;
+        }
+        let mut system = |ts: f64, q: &SVector<f64, N>, qd: &SVector<f64, N>| {
+            if ts != cached_t {
+                cached_t = ts;
+                cached_env = exo.at(ts);
+            }
+            plant.acceleration(ts, q, qd, &u_held, &cached_env)
+        };
+        if let Err(e) = Rk4.step(&mut system, t, h, &mut state) {
+            fault = Some(Fault {
+                t_s: t,
+                reason: format!("plant: {e}"),
+            });
+            break;
+        }
+    }
+    debug_assert_eq!(rows.len() % width, 0);
+    Ok(RunOutput {
+        scenario: s.name.clone(),
+        model: M::KIND.to_string(),
+        controller: ctl.law().kind().to_string(),
+        coordinates,
+        actuators,
+        signal_names,
+        columns,
+        rows,
+        reference_end_s: refs.iter().map(|p| p.duration()).fold(0.0, f64::max),
+        fault,
+        record_every: s.record_every,
+        surface_band: s.surface_band,
+    })
+}

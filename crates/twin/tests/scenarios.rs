@@ -1,0 +1,154 @@
+//! Every scenario file under `scenarios/` runs to its end without a fault,
+//! behaves as the thesis reports (the bounds below), and gives the same
+//! bytes when run twice.
+
+use cranetwin_twin::csv::trajectory_csv;
+use cranetwin_twin::metrics::metrics;
+use cranetwin_twin::{run_scenario, Scenario};
+
+fn scenarios() -> Vec<(String, Scenario)> {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios");
+    let mut out: Vec<(String, Scenario)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .map(|p| {
+            let text = std::fs::read_to_string(&p).unwrap();
+            let s: Scenario =
+                serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            (p.file_name().unwrap().to_string_lossy().to_string(), s)
+        })
+        .collect();
+    out.sort_by(|a, b| a.0.cmp(&b.0));
+    out
+}
+
+#[test]
+fn every_scenario_runs_and_meets_its_bounds() {
+    let all = scenarios();
+    assert!(all.len() >= 5);
+    for (file, s) in all {
+        let run = run_scenario(&s).unwrap_or_else(|e| panic!("{file}: {e}"));
+        let m = metrics(&run);
+        assert!(m.fault.is_none(), "{file}: {:?}", m.fault);
+        assert!(
+            run.rows.iter().all(|v| v.is_finite() || v.is_nan()),
+            "{file}"
+        );
+        let coord = |name: &str| m.coordinates.iter().find(|c| c.name == name).unwrap();
+        eprintln!(
+            "{file}: final errors {:?}, peak sway {:.4}/{:.4} rad, residual {:?}/{:?}, peak u {:?}",
+            m.coordinates
+                .iter()
+                .map(|c| c.final_error)
+                .collect::<Vec<_>>(),
+            m.sway.peak_delta1_rad,
+            m.sway.peak_delta2_rad,
+            m.sway.residual_delta1_rad,
+            m.sway.residual_delta2_rad,
+            m.control.iter().map(|c| c.peak_abs).collect::<Vec<_>>(),
+        );
+        if s.name.starts_with("afsmc-lab-gantry-2d") {
+            // Sec. 4.4.4: good tracking; sway suppressed from 0.2 rad;
+            // unaffected by disturbances and payload changes.
+            assert!(coord("x").final_error.abs() < 0.02, "{file}");
+            let step = coord("x").step.as_ref().unwrap();
+            assert!(
+                step.settling_time_2pct_s.is_some_and(|t| t < 8.0),
+                "{file}: {step:?}"
+            );
+            // The sway in the last 2 s of the run.
+            let t = run.column("t_s").unwrap();
+            let d2 = run.column("sway_delta2_rad").unwrap();
+            let late = t
+                .iter()
+                .zip(&d2)
+                .filter(|(t, _)| **t >= s.duration_s - 2.0)
+                .map(|(_, d)| d.abs())
+                .fold(0.0, f64::max);
+            assert!(late < 0.02, "{file}: late sway {late}");
+            assert!(
+                m.sliding[0].reach_time_s.is_some_and(|t| t < 4.0),
+                "{file}: {:?}",
+                m.sliding
+            );
+        }
+        if s.name.starts_with("observer-2smc-lab-gantry-3d") {
+            // Sec. 4.5.4: the path is tracked despite wrong velocity
+            // estimates and the nominal-parameter mismatch.
+            assert!(coord("x").final_error.abs() < 0.03, "{file}");
+            assert!(coord("y").final_error.abs() < 0.03, "{file}");
+            assert!(
+                coord("x").tracking_rms < 0.05 && coord("y").tracking_rms < 0.05,
+                "{file}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_scenario_gives_the_same_bytes_twice() {
+    let (_, s) = scenarios()
+        .into_iter()
+        .find(|(f, _)| f.contains("observer-2smc-lab-gantry-3d-noise"))
+        .unwrap();
+    let a = run_scenario(&s).unwrap();
+    let b = run_scenario(&s).unwrap();
+    assert_eq!(trajectory_csv(&a), trajectory_csv(&b));
+    assert_eq!(
+        serde_json::to_string(&metrics(&a)).unwrap(),
+        serde_json::to_string(&metrics(&b)).unwrap()
+    );
+}
+
+#[test]
+fn bad_scenarios_name_the_field() {
+    let (_, s) = scenarios().into_iter().next().unwrap();
+    let mut bad = s.clone();
+    bad.initial.q = vec![0.0];
+    assert_eq!(err_field(&bad), "initial.q");
+    let mut bad = s.clone();
+    bad.step_s = 0.0;
+    assert_eq!(err_field(&bad), "step_s");
+    let mut bad = s.clone();
+    bad.reference.pop();
+    assert_eq!(err_field(&bad), "reference");
+    let mut bad = s.clone();
+    bad.controller.period_s = -1.0;
+    assert_eq!(err_field(&bad), "controller.period_s");
+    let mut bad = s.clone();
+    bad.payload_changes = vec![cranetwin_twin::scenario::PayloadChange {
+        t_s: 1.0,
+        mass_kg: -2.0,
+    }];
+    assert_eq!(err_field(&bad), "payload_changes[0].mass_kg");
+    let mut bad = s;
+    bad.controller.nominal = Some(cranetwin_dynamics::spec::ModelSpec::thesis("boom_3d").unwrap());
+    assert_eq!(err_field(&bad), "controller.nominal.kind");
+}
+
+fn err_field(s: &Scenario) -> String {
+    match run_scenario(s) {
+        Err(cranetwin_twin::RunError::Build(e)) => e.field,
+        Ok(_) => panic!("ran"),
+    }
+}
+
+#[test]
+fn leaving_a_limit_faults_the_run_cleanly() {
+    // Open loop with the rope held by nothing: the payload falls until the
+    // swing or rope limit is left; the run stops with a fault, no panic.
+    let text = r#"{
+        "name": "falling", "model": {"kind": "gantry_2d"},
+        "initial": {"q": [0.0, 0.5, 0.1], "q_dot": [0.0, -3.0, 0.0]},
+        "duration_s": 5.0,
+        "reference": [{"kind": "hold", "value": 0.0}, {"kind": "hold", "value": 0.5}, {"kind": "hold", "value": 0.0}],
+        "controller": {"law": {"kind": "pid", "gains": [{"kp": 0, "ki": 0, "kd": 0}, {"kp": 0, "ki": 0, "kd": 0}]}}
+    }"#;
+    let s: Scenario = serde_json::from_str(text).unwrap();
+    let run = run_scenario(&s).unwrap();
+    let f = run.fault.as_ref().expect("a fault");
+    assert!(f.reason.contains("limit"), "{}", f.reason);
+    assert!(f.t_s < 5.0);
+    assert!(run.rows.iter().all(|v| !v.is_infinite()));
+}

@@ -1,7 +1,7 @@
 //! Documents of the plant-inspection commands `cranetwin model eval` and
 //! `cranetwin model linearize`.
 
-use cranetwin_dynamics::spec::{LinearizationMethod, ModelSpec};
+use cranetwin_dynamics::spec::{DynEvaluation, LinearizationMethod, ModelSpec};
 use cranetwin_dynamics::VesselState;
 use serde::{Deserialize, Serialize};
 
@@ -35,30 +35,16 @@ pub struct EvalInput {
     pub disturbance: Option<Vec<f64>>,
 }
 
-/// What `model eval` adds to each input element.
+/// What `model eval` adds to each input element: the coordinate names and
+/// the evaluation (`mass_matrix` row-major, `bias` = `h` with `M q̈ + h = τ`
+/// and its parts `bias_inertial`, `bias_friction`, `wind_force` (enters `h`
+/// with a minus), `tau`, `q_ddot`, energies, `ground_sway_rad`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EvalOutput {
     /// Names of the generalised coordinates, in order.
     pub coordinates: Vec<String>,
-    /// `M(q, t)`, row-major, `n × n`.
-    pub mass_matrix: Vec<f64>,
-    /// `h(q, q̇, t)` with `M q̈ + h = τ`: all of the parts below (wind with
-    /// a minus sign) plus the disturbance.
-    pub bias: Vec<f64>,
-    /// Inertial, Coriolis, centrifugal, vessel and gravity part of `h`.
-    pub bias_inertial: Vec<f64>,
-    /// Friction part of `h`.
-    pub bias_friction: Vec<f64>,
-    /// Generalised force of the wind on the payload.
-    pub wind_force: Vec<f64>,
-    /// Generalised actuator force `τ = E(q) u + e0(q)`.
-    pub tau: Vec<f64>,
-    /// `q̈ = M⁻¹ (τ − h)`.
-    pub q_ddot: Vec<f64>,
-    pub kinetic_energy_j: f64,
-    pub potential_energy_j: f64,
-    /// Ground-frame sway `[δ1 tangential, δ2 radial]`, rad.
-    pub ground_sway_rad: [f64; 2],
+    #[serde(flatten)]
+    pub evaluation: DynEvaluation,
 }
 
 /// A failed element: which field and why.

@@ -211,7 +211,7 @@ pub enum SpecError {
 }
 
 /// A dynamically sized [`crate::Evaluation`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DynEvaluation {
     /// `M`, row-major, `n × n`.
     pub mass_matrix: Vec<f64>,

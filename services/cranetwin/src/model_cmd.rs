@@ -63,16 +63,7 @@ fn eval_one(input: &EvalInput) -> Result<EvalOutput, FieldError> {
             .iter()
             .map(|c| c.name.to_string())
             .collect(),
-        mass_matrix: e.mass_matrix,
-        bias: e.bias,
-        bias_inertial: e.bias_inertial,
-        bias_friction: e.bias_friction,
-        wind_force: e.wind_force,
-        tau: e.tau,
-        q_ddot: e.q_ddot,
-        kinetic_energy_j: e.kinetic_energy_j,
-        potential_energy_j: e.potential_energy_j,
-        ground_sway_rad: e.ground_sway_rad,
+        evaluation: e,
     })
 }
 

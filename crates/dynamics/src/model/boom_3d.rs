@@ -122,19 +122,7 @@ impl CraneModel<5> for BoomCrane3dParams {
         ]
     }
 
-    fn gravity(&self) -> f64 {
-        self.gravity_m_s2
-    }
-
-    fn payload_mass(&self) -> f64 {
-        self.payload_mass_kg
-    }
-
-    fn set_payload_mass(&mut self, kg: f64) -> Result<(), ParamError> {
-        positive("payload_mass_kg", kg)?;
-        self.payload_mass_kg = kg;
-        Ok(())
-    }
+    payload_and_gravity!();
 
     fn kinematics<S: DualNum<f64> + Copy>(&self, q: &SVector<S, 5>, out: &mut Bodies<S>) {
         let (alpha, beta, l, t1, t2) = (q[0], q[1], q[2], q[3], q[4]);

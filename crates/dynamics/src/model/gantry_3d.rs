@@ -125,19 +125,7 @@ impl CraneModel<4> for GantryCrane3dParams {
         [self.cart_mass_kg, self.payload_mass_kg, 0.0]
     }
 
-    fn gravity(&self) -> f64 {
-        self.gravity_m_s2
-    }
-
-    fn payload_mass(&self) -> f64 {
-        self.payload_mass_kg
-    }
-
-    fn set_payload_mass(&mut self, kg: f64) -> Result<(), ParamError> {
-        positive("payload_mass_kg", kg)?;
-        self.payload_mass_kg = kg;
-        Ok(())
-    }
+    payload_and_gravity!();
 
     fn kinematics<S: DualNum<f64> + Copy>(&self, q: &SVector<S, 4>, out: &mut Bodies<S>) {
         let (y, l, delta, theta) = (q[0], q[1], q[2], q[3]);

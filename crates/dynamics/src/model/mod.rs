@@ -5,6 +5,26 @@
 //! forward-mode automatic differentiation; no equation of motion is written
 //! by hand. See `docs/models.md` for each model's derivation notes.
 
+/// The `gravity`, `payload_mass` and `set_payload_mass` of a parameter
+/// struct with `gravity_m_s2` and `payload_mass_kg` fields.
+macro_rules! payload_and_gravity {
+    () => {
+        fn gravity(&self) -> f64 {
+            self.gravity_m_s2
+        }
+
+        fn payload_mass(&self) -> f64 {
+            self.payload_mass_kg
+        }
+
+        fn set_payload_mass(&mut self, kg: f64) -> Result<(), crate::error::ParamError> {
+            super::positive("payload_mass_kg", kg)?;
+            self.payload_mass_kg = kg;
+            Ok(())
+        }
+    };
+}
+
 mod boom_2d;
 mod boom_3d;
 mod gantry_2d;

@@ -13,7 +13,8 @@
 //! `f = −M̂⁻¹ (Ĉ x̂2 + D̂ x̂2 + P̂(x̂2) + Ĝ − τ)` of (4.39). The printed
 //! (4.43) drops `P̂` that (4.39) includes; we keep (4.39)'s `f` (set the
 //! nominal Coulomb levels to zero for the printed form). Gains by [84]:
-//! `γ = 1.5 √Ψ_M`, `κ = 1.1 Ψ_M`. Both the integrator state `v` and the
+//! `γ = 1.5 √Ψ_M`, `κ = 1.1 Ψ_M`. The observer's model stands on a still
+//! base (the thesis applies it to the laboratory crane). Both the integrator state `v` and the
 //! observer are advanced by explicit Euler in `substeps` steps of the
 //! controller's sample period — a sampled implementation of the
 //! continuous laws.

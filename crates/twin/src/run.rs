@@ -20,6 +20,10 @@ pub enum RunError {
     Build(#[from] BuildError),
 }
 
+/// Most steps a run records (every step is kept for the metrics): 2.8 h at
+/// 1 ms.
+pub const MAX_STEPS: usize = 10_000_000;
+
 /// Why a run stopped early.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Fault {
@@ -180,8 +184,18 @@ where
     let width = columns.len();
 
     let h = s.step_s;
-    let steps = (s.duration_s / h).round() as usize;
-    let mut rows = Vec::with_capacity((steps + 1) * width);
+    let steps_f = (s.duration_s / h).round();
+    if steps_f > MAX_STEPS as f64 {
+        return Err(BuildError::new(
+            "duration_s",
+            format!(
+                "duration_s / step_s = {steps_f} steps; at most {MAX_STEPS} are kept in memory"
+            ),
+        )
+        .into());
+    }
+    let steps = steps_f as usize;
+    let mut rows = Vec::with_capacity((steps + 1).min(1 << 20) * width);
     let mut next_change = 0;
     let mut fault = None;
     let mut cached_t = f64::NAN;

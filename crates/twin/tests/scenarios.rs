@@ -111,6 +111,9 @@ fn bad_scenarios_name_the_field() {
     bad.step_s = 0.0;
     assert_eq!(err_field(&bad), "step_s");
     let mut bad = s.clone();
+    bad.duration_s = 1e9;
+    assert_eq!(err_field(&bad), "duration_s");
+    let mut bad = s.clone();
     bad.reference.pop();
     assert_eq!(err_field(&bad), "reference");
     let mut bad = s.clone();

@@ -202,6 +202,7 @@ where
     let mut cached_env = Environment::<N>::calm();
     let inputs = actuators.len();
     let mut u_held = vec![0.0; inputs];
+    let mut r = vec![cranetwin_control::reference::RefPoint::default(); N];
     for k in 0..=steps {
         let t = k as f64 * h;
         while next_change < changes.len() && changes[next_change].t_s <= t {
@@ -210,7 +211,9 @@ where
             next_change += 1;
         }
         let env = exo.at(t);
-        let r: Vec<_> = refs.iter().map(|p| p.at(t)).collect();
+        for (ri, p) in r.iter_mut().zip(refs.iter()) {
+            *ri = p.at(t);
+        }
         let sp = Setpoint {
             q: SVector::from_fn(|i, _| r[i].position),
             qd: SVector::from_fn(|i, _| r[i].velocity),
@@ -246,6 +249,9 @@ where
         if fault.is_some() || k == steps {
             break;
         }
+        // The first RK4 stage is at t: reuse the environment just computed.
+        cached_t = t;
+        cached_env = env;
         let mut system = |ts: f64, q: &SVector<f64, N>, qd: &SVector<f64, N>| {
             if ts != cached_t {
                 cached_t = ts;

@@ -6,7 +6,7 @@
 use cranetwin_control::controller::{Measurement, Setpoint};
 use cranetwin_dynamics::integrate::{Rk4, State};
 use cranetwin_dynamics::spec::AnyPlant;
-use cranetwin_dynamics::{CraneModel, Environment, Plant};
+use cranetwin_dynamics::{CraneModel, Plant};
 use nalgebra::SVector;
 use serde::Serialize;
 use thiserror::Error;
@@ -198,8 +198,6 @@ where
     let mut rows = Vec::with_capacity((steps + 1).min(1 << 20) * width);
     let mut next_change = 0;
     let mut fault = None;
-    let mut cached_t = f64::NAN;
-    let mut cached_env = Environment::<N>::calm();
     let inputs = actuators.len();
     let mut u_held = vec![0.0; inputs];
     let mut r = vec![cranetwin_control::reference::RefPoint::default(); N];
@@ -249,15 +247,14 @@ where
         if fault.is_some() || k == steps {
             break;
         }
-        // The first RK4 stage is at t: reuse the environment just computed.
-        cached_t = t;
-        cached_env = env;
+        // The first RK4 stage is at t: start from the environment just
+        // computed; the two mid-point stages share one evaluation.
+        let mut cached = (t, env);
         let mut system = |ts: f64, q: &SVector<f64, N>, qd: &SVector<f64, N>| {
-            if ts != cached_t {
-                cached_t = ts;
-                cached_env = exo.at(ts);
+            if ts != cached.0 {
+                cached = (ts, exo.at(ts));
             }
-            plant.acceleration(ts, q, qd, &u_held, &cached_env)
+            plant.acceleration(ts, q, qd, &u_held, &cached.1)
         };
         if let Err(e) = Rk4.step(&mut system, t, h, &mut state) {
             fault = Some(Fault {

@@ -231,7 +231,7 @@ fn vector(field: &str, v: &[f64], n: usize) -> Result<DVector<f64>, BuildError> 
     Ok(DVector::from_column_slice(v))
 }
 
-fn positive(field: &str, v: f64) -> Result<(), BuildError> {
+pub(crate) fn positive(field: &str, v: f64) -> Result<(), BuildError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {

@@ -91,17 +91,6 @@ pub fn run_scenario(s: &Scenario) -> Result<RunOutput, RunError> {
     }
 }
 
-fn check_positive(field: &str, v: f64) -> Result<(), BuildError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(BuildError::new(
-            field,
-            format!("must be a positive finite number, got {v}"),
-        ))
-    }
-}
-
 fn run<M: CraneModel<N>, const N: usize>(
     s: &Scenario,
     mut plant: Plant<M, N>,
@@ -109,8 +98,8 @@ fn run<M: CraneModel<N>, const N: usize>(
 where
     Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,
 {
-    check_positive("duration_s", s.duration_s)?;
-    check_positive("step_s", s.step_s)?;
+    build::positive("duration_s", s.duration_s)?;
+    build::positive("step_s", s.step_s)?;
     if s.record_every == 0 {
         return Err(BuildError::new("record_every", "must be at least 1").into());
     }

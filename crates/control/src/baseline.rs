@@ -15,7 +15,7 @@ use thiserror::Error;
 
 use crate::controller::{ControlError, Controller, Measurement, Setpoint};
 use crate::design::{care, RiccatiError};
-use crate::nominal::{gravity_feedforward, nominal_terms, sv_to_dv};
+use crate::nominal::{actuator_inputs_for, gravity_feedforward, nominal_terms, sv_to_dv};
 
 /// Feed-forward of the reference through the nominal inverse dynamics.
 pub struct OpenLoop<M, const N: usize> {
@@ -45,15 +45,7 @@ fn inverse_dynamics<M: CraneModel<N>, const N: usize>(
     };
     let nt = nominal_terms(model, &at_ref, false)?;
     let tau = &nt.mass_matrix * sv_to_dv(&r.qdd) + &nt.phi - &nt.input_offset;
-    let actuated: Vec<usize> = (0..N).filter(|i| M::COORDINATES[*i].actuated).collect();
-    let e_a = DMatrix::from_fn(actuated.len(), u.len(), |i, j| {
-        nt.input_map[(actuated[i], j)]
-    });
-    let rhs = DVector::from_fn(actuated.len(), |i, _| tau[actuated[i]]);
-    let v = e_a
-        .svd(true, true)
-        .solve(&rhs, 1e-12)
-        .map_err(|_| ControlError::SingularInputGain { t: m.t })?;
+    let v = actuator_inputs_for::<M, N>(&nt, &tau, m.t)?;
     u.copy_from_slice(v.as_slice());
     Ok(())
 }

@@ -72,6 +72,20 @@ pub trait Controller<const N: usize>: Send {
     fn reset(&mut self) {}
 }
 
+/// The switching function of the sliding-mode laws: `sign(s)` (0 at 0) or,
+/// with a boundary layer `ε > 0`, the saturation `sat(s/ε)`.
+pub fn switching(s: f64, boundary_layer: f64) -> f64 {
+    if boundary_layer > 0.0 {
+        (s / boundary_layer).clamp(-1.0, 1.0)
+    } else if s > 0.0 {
+        1.0
+    } else if s < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
 /// Actuator limits: `|u_i| ≤ magnitude[i]`, `|du_i/dt| ≤ rate[i]`
 /// (infinite for no limit).
 #[derive(Debug, Clone, PartialEq)]

@@ -17,7 +17,7 @@
 
 use nalgebra::DVector;
 
-use crate::controller::{ControlError, Controller, Measurement, Setpoint};
+use crate::controller::{switching, ControlError, Controller, Measurement, Setpoint};
 
 /// One additive term of a membership function.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -243,11 +243,7 @@ impl<const N: usize> Controller<N> for AdaptiveFuzzySlidingMode<N> {
             self.theta_f[k] = (self.theta_f[k] + dt * g.gamma_f * s * self.xi[k]).clamp(fl, fh);
             self.theta_g[k] = (self.theta_g[k] + dt * g.gamma_g * s * self.xi[k] * w).clamp(gl, gh);
         }
-        let sgn = if g.boundary_layer > 0.0 {
-            (s / g.boundary_layer).clamp(-1.0, 1.0)
-        } else {
-            s.signum() * (s != 0.0) as u8 as f64
-        };
+        let sgn = switching(s, g.boundary_layer);
         u[0] = w - g.phi * s / g.g_lower - g.k * sgn;
         if !u[0].is_finite() {
             return Err(ControlError::NonFinite {

@@ -62,14 +62,21 @@ pub fn gravity_feedforward<M: CraneModel<N>, const N: usize>(
         vessel: cranetwin_dynamics::VesselState::STILL,
     };
     let nt = nominal_terms(model, &m, false)?;
-    let inputs = M::ACTUATORS.len();
+    actuator_inputs_for::<M, N>(&nt, &(&nt.phi - &nt.input_offset), t)
+}
+
+/// The actuator inputs `u` whose generalised force matches `tau` on the
+/// actuated rows: `E_a(q) u = tau_a` (least squares if `E_a` is not square).
+pub fn actuator_inputs_for<M: CraneModel<N>, const N: usize>(
+    nt: &NominalTerms,
+    tau: &DVector<f64>,
+    t: f64,
+) -> Result<DVector<f64>, ControlError> {
     let actuated: Vec<usize> = (0..N).filter(|i| M::COORDINATES[*i].actuated).collect();
-    let e_a = DMatrix::from_fn(actuated.len(), inputs, |r, c| {
+    let e_a = DMatrix::from_fn(actuated.len(), nt.input_map.ncols(), |r, c| {
         nt.input_map[(actuated[r], c)]
     });
-    let rhs = DVector::from_fn(actuated.len(), |r, _| {
-        nt.phi[actuated[r]] - nt.input_offset[actuated[r]]
-    });
+    let rhs = DVector::from_fn(actuated.len(), |r, _| tau[actuated[r]]);
     e_a.svd(true, true)
         .solve(&rhs, 1e-12)
         .map_err(|_| ControlError::SingularInputGain { t })

@@ -17,7 +17,7 @@
 use cranetwin_dynamics::{CraneModel, Plant};
 use nalgebra::{DMatrix, DVector};
 
-use crate::controller::{ControlError, Controller, Measurement, Setpoint};
+use crate::controller::{switching, ControlError, Controller, Measurement, Setpoint};
 use crate::nominal::{nominal_terms, sv_to_dv};
 
 /// Gains of the 1-SMC (4.11).
@@ -64,18 +64,6 @@ impl<M: CraneModel<N>, const N: usize> SlidingMode<M, N> {
     }
 }
 
-fn sgn(s: f64, eps: f64) -> f64 {
-    if eps > 0.0 {
-        (s / eps).clamp(-1.0, 1.0)
-    } else if s > 0.0 {
-        1.0
-    } else if s < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
-}
-
 impl<M: CraneModel<N>, const N: usize> Controller<N> for SlidingMode<M, N> {
     fn kind(&self) -> &'static str {
         "smc"
@@ -101,7 +89,7 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SlidingMode<M, N> {
         let qr_dd = &g_.gamma * sv_to_dv(&r.qdd) - &g_.lambda * &ed;
         let s = &g_.gamma * &ed + &g_.lambda * &e;
         let k = g_.uncertainty_bound + g_.eta;
-        let switching = s.map(|si| k * sgn(si, g_.boundary_layer));
+        let switching = s.map(|si| k * switching(si, g_.boundary_layer));
         let rhs = -f + qr_dd - &g_.phi * &s - switching;
         let lu = g.lu();
         let v = lu

@@ -23,16 +23,10 @@ use cranetwin_dynamics::plant::vessel_arrays;
 use cranetwin_dynamics::{CraneModel, Plant, VesselState};
 use nalgebra::{DMatrix, DVector, SVector};
 
-use crate::controller::{ControlError, Controller, Measurement, Setpoint};
+use crate::controller::{switching, ControlError, Controller, Measurement, Setpoint};
 
 fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
+    switching(x, 0.0)
 }
 
 /// Gains of the second-order sliding-mode velocity observer (4.43).

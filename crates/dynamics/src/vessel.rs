@@ -33,6 +33,15 @@ pub struct Pose6 {
 }
 
 impl Pose6 {
+    pub const ZERO: Pose6 = Pose6 {
+        surge: 0.0,
+        sway: 0.0,
+        heave: 0.0,
+        roll: 0.0,
+        pitch: 0.0,
+        yaw: 0.0,
+    };
+
     /// Components in the order surge, sway, heave, roll, pitch, yaw.
     pub fn to_array(&self) -> [f64; 6] {
         [
@@ -75,30 +84,9 @@ pub struct VesselState {
 impl VesselState {
     /// A vessel at rest at the origin.
     pub const STILL: VesselState = VesselState {
-        pose: Pose6 {
-            surge: 0.0,
-            sway: 0.0,
-            heave: 0.0,
-            roll: 0.0,
-            pitch: 0.0,
-            yaw: 0.0,
-        },
-        rate: Pose6 {
-            surge: 0.0,
-            sway: 0.0,
-            heave: 0.0,
-            roll: 0.0,
-            pitch: 0.0,
-            yaw: 0.0,
-        },
-        acceleration: Pose6 {
-            surge: 0.0,
-            sway: 0.0,
-            heave: 0.0,
-            roll: 0.0,
-            pitch: 0.0,
-            yaw: 0.0,
-        },
+        pose: Pose6::ZERO,
+        rate: Pose6::ZERO,
+        acceleration: Pose6::ZERO,
     };
 
     pub fn is_still(&self) -> bool {

@@ -70,6 +70,37 @@ pub trait Controller<const N: usize>: Send {
     }
     /// Forget any internal state (integrators, adaptive parameters).
     fn reset(&mut self) {}
+    /// What the law's design computed (surfaces, certificates, bounds), for
+    /// the record of a run.
+    fn design(&self) -> Option<&DesignReport> {
+        None
+    }
+}
+
+/// Named design results of a control law: scalars and matrices (rows),
+/// sorted by name.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
+pub struct DesignReport {
+    pub scalars: std::collections::BTreeMap<String, f64>,
+    pub matrices: std::collections::BTreeMap<String, Vec<Vec<f64>>>,
+}
+
+impl DesignReport {
+    pub fn scalar(&mut self, name: &str, v: f64) {
+        self.scalars.insert(name.to_string(), v);
+    }
+
+    pub fn matrix(&mut self, name: &str, m: &nalgebra::DMatrix<f64>) {
+        let rows = (0..m.nrows())
+            .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+            .collect();
+        self.matrices.insert(name.to_string(), rows);
+    }
+
+    /// The scalar called `name`.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.scalars.get(name).copied()
+    }
 }
 
 /// The switching function of the sliding-mode laws: `sign(s)` (0 at 0) or,

@@ -3,11 +3,19 @@
 //! field it is about.
 
 use cranetwin_control::baseline::{Lqr, OpenLoop, Pid};
+use cranetwin_control::controller::DesignReport;
 use cranetwin_control::controller::{ActuatorLimits, Controller, Sampled};
 use cranetwin_control::fuzzy::{AdaptiveFuzzySlidingMode, AfsmcGains, RuleBase};
+use cranetwin_control::model_reference::law::{LinearSlidingMode, ReachingGains};
+use cranetwin_control::model_reference::{
+    lmi_surface, lqr_surface, LinearisationMethod, ReferenceInputGain, ReferenceModel,
+};
 use cranetwin_control::reference::{
     JerkLimited, PlanError, Profile, RefPoint, SmoothStep, TanhPath, TransferChannel,
     TransferProfile, ZeroVibration,
+};
+use cranetwin_control::second_order::{
+    SecondOrderGains, SecondOrderSlidingMode, SigmaM, SwayFrame,
 };
 use cranetwin_control::smc::{SlidingMode, SlidingModeGains};
 use cranetwin_control::super_twisting::{
@@ -21,7 +29,8 @@ use nalgebra::{DMatrix, DVector, SVector};
 use thiserror::Error;
 
 use crate::scenario::{
-    ControllerSpec, LawSpec, ReferenceSpec, Scenario, SeaSpec, TanhChannelSpec, TransferChannelSpec,
+    ControllerSpec, InputGainSpec, LawSpec, LinearisationSpec, LmiSolutionSpec, ReferenceModelSpec,
+    ReferenceSpec, Scenario, SeaSpec, SwayFrameSpec, TanhChannelSpec, TransferChannelSpec,
 };
 
 /// A scenario that cannot be run as written.
@@ -156,6 +165,14 @@ pub fn reference(i: usize, spec: &ReferenceSpec) -> Result<BoxedProfile, BuildEr
                 TransferChannelSpec::Rope => TransferChannel::Rope,
             };
             delayed(t.channel(ch), start_s)
+        }
+        ReferenceSpec::VesselRoll { gain } => {
+            if !gain.is_finite() {
+                return Err(BuildError::new(format!("{field}.gain"), "must be finite"));
+            }
+            // The runner overrides this coordinate with the roll (it knows
+            // the sea); the profile itself is at rest.
+            Box::new(Constant(0.0))
         }
         ReferenceSpec::TanhPath {
             channel,
@@ -441,8 +458,211 @@ where
                 }
             }
         }
+        LawSpec::MrSmcLqr {
+            reference_model,
+            state_weight_diag,
+            s2,
+            transform,
+            surface,
+            convergence_rate,
+            rho,
+            epsilon,
+            bounds,
+        } => {
+            let f = |name: &str| format!("controller.law.{name}");
+            let rm = reference_model_design(reference_model, &nom)?;
+            let n2 = 2 * N;
+            let opts = lqr_surface::LqrSurfaceOptions {
+                state_weight: DMatrix::from_diagonal(&vector(
+                    &f("state_weight_diag"),
+                    state_weight_diag,
+                    n2,
+                )?),
+                s2: match s2 {
+                    Some(rows) => matrix(&f("s2"), rows, m, m)?,
+                    None => DMatrix::identity(m, m),
+                },
+                transform: transform
+                    .as_ref()
+                    .map(|rows| matrix(&f("transform"), rows, n2, n2))
+                    .transpose()?,
+            };
+            let mut design = lqr_surface::design(&rm, &opts)
+                .map_err(|e| BuildError::new(f("state_weight_diag"), e.to_string()))?;
+            if let Some(rows) = surface {
+                design.s_bar = matrix(&f("surface"), rows, m, n2)?;
+            }
+            positive(&f("convergence_rate"), *convergence_rate)?;
+            positive(&f("epsilon"), *epsilon)?;
+            let norm = design.s_bar_norm();
+            let phi_min = convergence_rate * norm * norm;
+            let mut report = DesignReport::default();
+            report.matrix("T", &design.t);
+            report.matrix("S_bar", &design.s_bar);
+            report.matrix("L_s", &design.l_s);
+            report.matrix("B2", &design.b2);
+            report.scalar("regular_form_residual", design.regular_form_residual);
+            report.scalar(
+                "riccati_relative_residual",
+                design.riccati_relative_residual,
+            );
+            report.scalar("s_bar_norm", norm);
+            report.scalar("phi_min", phi_min);
+            // (5.17)
+            report.scalar("ball_radius_r0", (epsilon * rho / phi_min).sqrt());
+            if let Some(b) = bounds {
+                report.scalar(
+                    "rho_bound_5_15",
+                    lqr_surface::switching_gain_bound(&rm, &design, b.mu, b.omega_p, b.z_max),
+                );
+            }
+            let s_x = design.s_x();
+            let law = LinearSlidingMode::<N>::new(
+                "mr_smc_lqr",
+                rm,
+                s_x,
+                ReachingGains {
+                    phi: DMatrix::identity(m, m) * phi_min,
+                    rho: *rho,
+                    epsilon: *epsilon,
+                    unit_vector_metric: DMatrix::identity(m, m),
+                },
+            )
+            .map_err(|e| BuildError::new("controller.law", e.to_string()))?;
+            Box::new(law.with_report(report))
+        }
+        LawSpec::MrSmcLmi {
+            reference_model,
+            solution,
+            phi_diag,
+            rho,
+            epsilon,
+            disturbance_bound,
+        } => {
+            let f = |name: &str| format!("controller.law.{name}");
+            let rm = reference_model_design(reference_model, &nom)?;
+            let n2 = 2 * N;
+            let sol = match solution {
+                LmiSolutionSpec::Riccati {
+                    state_weight_diag,
+                    input_weight_diag,
+                } => lmi_surface::LmiSolution::Riccati {
+                    state_weight: DMatrix::from_diagonal(&vector(
+                        &f("solution.state_weight_diag"),
+                        state_weight_diag,
+                        n2,
+                    )?),
+                    input_weight: DMatrix::from_diagonal(&vector(
+                        &f("solution.input_weight_diag"),
+                        input_weight_diag,
+                        m,
+                    )?),
+                },
+                LmiSolutionSpec::Given { p } => {
+                    lmi_surface::LmiSolution::Given(matrix(&f("solution.p"), p, n2, n2)?)
+                }
+            };
+            let design = lmi_surface::design(&rm, &sol)
+                .map_err(|e| BuildError::new(f("solution"), e.to_string()))?;
+            let phi_v = vector(&f("phi_diag"), phi_diag, m)?;
+            if phi_v.iter().any(|v| *v <= 0.0) {
+                return Err(BuildError::new(f("phi_diag"), "must be positive"));
+            }
+            positive(&f("epsilon"), *epsilon)?;
+            let phi = DMatrix::from_diagonal(&phi_v);
+            // P_r Φ + Φᵀ P_r = I (the reading with ṡ = −Φ s, docs/control.md).
+            let p_r = cranetwin_control::design::lyapunov(&(-&phi), &DMatrix::identity(m, m))
+                .map_err(|e| BuildError::new(f("phi_diag"), e.to_string()))?;
+            let mut report = DesignReport::default();
+            report.matrix("Theta", &design.theta);
+            report.matrix("P", &design.p);
+            report.matrix("Pi", &design.pi);
+            report.matrix("S_lmi", &design.s);
+            report.matrix("P_r", &p_r);
+            report.scalar("p_min_eigenvalue", design.p_min_eigenvalue);
+            report.scalar("lmi_max_eigenvalue", design.lmi_max_eigenvalue);
+            if let Some(d_m) = disturbance_bound {
+                report.scalar("rho_bound_5_28", design.switching_gain_bound(*d_m));
+                report.scalar("ultimate_bound_delta_5_33", design.ultimate_bound(*d_m));
+            }
+            let law = LinearSlidingMode::<N>::new(
+                "mr_smc_lmi",
+                rm,
+                design.s.clone(),
+                ReachingGains {
+                    phi,
+                    rho: *rho,
+                    epsilon: *epsilon,
+                    unit_vector_metric: p_r,
+                },
+            )
+            .map_err(|e| BuildError::new("controller.law", e.to_string()))?;
+            Box::new(law.with_report(report))
+        }
+        LawSpec::Smc2 {
+            gamma,
+            lambda,
+            lambda_w,
+            xi_m,
+            psi_m,
+            eta,
+            sigma_m,
+            sigma_m_fixed,
+            sway_frame,
+            boundary_layer,
+            substeps,
+        } => {
+            let f = |name: &str| format!("controller.law.{name}");
+            let sm = vector(&f("sigma_m"), sigma_m, m)?;
+            let gains = SecondOrderGains {
+                gamma: matrix(&f("gamma"), gamma, m, N)?,
+                lambda: matrix(&f("lambda"), lambda, m, N)?,
+                lambda_w: vector(&f("lambda_w"), lambda_w, m)?,
+                xi_m: vector(&f("xi_m"), xi_m, m)?,
+                psi_m: vector(&f("psi_m"), psi_m, m)?,
+                eta: vector(&f("eta"), eta, m)?,
+                sigma_m: if *sigma_m_fixed {
+                    SigmaM::Fixed(sm)
+                } else {
+                    SigmaM::Extremal(sm)
+                },
+                sway: match sway_frame {
+                    SwayFrameSpec::Model => SwayFrame::Model,
+                    SwayFrameSpec::Ground => SwayFrame::Ground,
+                },
+                boundary_layer: *boundary_layer,
+                substeps: *substeps,
+            };
+            Box::new(
+                SecondOrderSlidingMode::new(nom, gains)
+                    .map_err(|e| BuildError::new("controller.law", e))?,
+            )
+        }
     };
     Ok(Sampled::new(law, spec.period_s, limits))
+}
+
+/// The reference model of chapter 5 on the nominal model.
+fn reference_model_design<M: CraneModel<N>, const N: usize>(
+    spec: &ReferenceModelSpec,
+    nom: &Plant<M, N>,
+) -> Result<ReferenceModel, BuildError> {
+    let field = "controller.law.reference_model";
+    let q0 = vector(&format!("{field}.operating_q"), &spec.operating_q, N)?;
+    let m = M::ACTUATORS.len();
+    let gain = match &spec.input_gain {
+        InputGainSpec::Identity => ReferenceInputGain::Identity,
+        InputGainSpec::ActuatedRows => ReferenceInputGain::ActuatedRows,
+        InputGainSpec::Matrix(rows) => {
+            ReferenceInputGain::Matrix(matrix(&format!("{field}.input_gain"), rows, m, m)?)
+        }
+    };
+    let method = match spec.linearisation {
+        LinearisationSpec::Taylor => LinearisationMethod::Taylor,
+        LinearisationSpec::TeixeiraZak => LinearisationMethod::TeixeiraZak,
+    };
+    ReferenceModel::design(nom, &SVector::from_fn(|i, _| q0[i]), method, gain)
+        .map_err(|e| BuildError::new(format!("{field}.operating_q"), e.to_string()))
 }
 
 /// Zero signals, for coordinates without a disturbance.

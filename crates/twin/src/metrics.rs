@@ -27,7 +27,8 @@ pub struct CoordinateMetrics {
     /// RMS of `q − q_ref` over the run.
     pub tracking_rms: f64,
     pub final_error: f64,
-    /// For a coordinate whose reference moves from one rest to another.
+    /// For a coordinate whose reference moves from one rest to another, or
+    /// that starts away from a constant reference.
     pub step: Option<StepMetrics>,
 }
 
@@ -70,6 +71,9 @@ pub struct Metrics {
     pub sway: SwayMetrics,
     pub control: Vec<ControlMetrics>,
     pub sliding: Vec<SurfaceMetrics>,
+    /// The controller's design results (chapter-5 surfaces, certificates).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub design: Option<cranetwin_control::controller::DesignReport>,
 }
 
 fn rms(v: &[f64]) -> f64 {
@@ -130,11 +134,22 @@ pub fn metrics(run: &RunOutput) -> Metrics {
                 r.first().copied().unwrap_or(0.0),
                 r.last().copied().unwrap_or(0.0),
             );
+            // A moving reference is a step from its start to its end; a
+            // constant one the coordinate starts away from is a step from
+            // the initial value (the thesis's set-point cases).
+            let q0 = q.first().copied().unwrap_or(0.0);
+            let step = if (r1 - r0).abs() > 1e-9 {
+                Some(step_metrics(&t, &q, r0, r1))
+            } else if (q0 - r0).abs() > 1e-6 {
+                Some(step_metrics(&t, &q, q0, r1))
+            } else {
+                None
+            };
             CoordinateMetrics {
                 name: c.clone(),
                 tracking_rms: rms(&e),
                 final_error: e.last().copied().unwrap_or(0.0),
-                step: ((r1 - r0).abs() > 1e-9).then(|| step_metrics(&t, &q, r0, r1)),
+                step,
             }
         })
         .collect();
@@ -194,6 +209,7 @@ pub fn metrics(run: &RunOutput) -> Metrics {
         },
         control,
         sliding,
+        design: run.design.clone(),
     }
 }
 

@@ -3,7 +3,8 @@
 //! scenario, same output, bit for bit: nothing here reads a clock or a
 //! random source.
 
-use cranetwin_control::controller::{Measurement, Setpoint};
+use cranetwin_control::controller::{DesignReport, Measurement, Setpoint};
+use cranetwin_control::reference::RefPoint;
 use cranetwin_dynamics::integrate::{Rk4, State};
 use cranetwin_dynamics::spec::AnyPlant;
 use cranetwin_dynamics::{CraneModel, Plant};
@@ -12,7 +13,7 @@ use serde::Serialize;
 use thiserror::Error;
 
 use crate::build::{self, BuildError};
-use crate::scenario::Scenario;
+use crate::scenario::{ReferenceSpec, Scenario};
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum RunError {
@@ -48,6 +49,8 @@ pub struct RunOutput {
     pub fault: Option<Fault>,
     pub record_every: usize,
     pub surface_band: f64,
+    /// What the controller's design computed (surfaces, certificates).
+    pub design: Option<DesignReport>,
 }
 
 impl RunOutput {
@@ -142,6 +145,15 @@ where
         .map(|(i, r)| build::reference(i, r))
         .collect::<Result<Vec<_>, _>>()?;
     let exo = build::exogenous::<N>(s)?;
+    let roll_refs: Vec<(usize, f64)> = s
+        .reference
+        .iter()
+        .enumerate()
+        .filter_map(|(i, r)| match r {
+            ReferenceSpec::VesselRoll { gain } => Some((i, *gain)),
+            _ => None,
+        })
+        .collect();
     let mut changes = s.payload_changes.clone();
     for (i, c) in changes.iter().enumerate() {
         if !(c.t_s.is_finite() && c.t_s >= 0.0) {
@@ -189,7 +201,7 @@ where
     let mut fault = None;
     let inputs = actuators.len();
     let mut u_held = vec![0.0; inputs];
-    let mut r = vec![cranetwin_control::reference::RefPoint::default(); N];
+    let mut r = vec![RefPoint::default(); N];
     for k in 0..=steps {
         let t = k as f64 * h;
         while next_change < changes.len() && changes[next_change].t_s <= t {
@@ -200,6 +212,13 @@ where
         let env = exo.at(t);
         for (ri, p) in r.iter_mut().zip(refs.iter()) {
             *ri = p.at(t);
+        }
+        for &(i, gain) in &roll_refs {
+            r[i] = RefPoint {
+                position: gain * env.vessel.pose.roll,
+                velocity: gain * env.vessel.rate.roll,
+                acceleration: gain * env.vessel.acceleration.roll,
+            };
         }
         let sp = Setpoint {
             q: SVector::from_fn(|i, _| r[i].position),
@@ -267,5 +286,6 @@ where
         fault,
         record_every: s.record_every,
         surface_band: s.surface_band,
+        design: ctl.law().design().cloned(),
     })
 }

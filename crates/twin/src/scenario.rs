@@ -120,6 +120,13 @@ pub enum ReferenceSpec {
         #[serde(default)]
         start_s: f64,
     },
+    /// Follow the vessel's roll, `θ_d = gain · φ(t)` (Sec. 5.3.1: a swing
+    /// angle measured in the vessel frame that tracks the roll keeps the
+    /// payload vertical in the ground frame).
+    VesselRoll {
+        #[serde(default = "default_gain")]
+        gain: f64,
+    },
     /// (4.46); `channel` is `x` or `y`.
     TanhPath {
         channel: TanhChannelSpec,
@@ -134,6 +141,10 @@ pub enum ReferenceSpec {
 
 fn default_gravity() -> f64 {
     9.81
+}
+
+fn default_gain() -> f64 {
+    1.0
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -234,6 +245,121 @@ pub enum LawSpec {
         #[serde(default)]
         observer: Option<ObserverSpec>,
     },
+    /// Model-reference 1-SMC with an LQR sliding surface (Sec. 5.3, law
+    /// 5.16). `Φ = γ ‖S̄‖² I`.
+    MrSmcLqr {
+        reference_model: ReferenceModelSpec,
+        /// Diagonal of `R` (2n), `Q = T R Tᵀ`.
+        state_weight_diag: Vec<f64>,
+        /// `S2` (m × m); identity if absent.
+        #[serde(default)]
+        s2: Option<Vec<Vec<f64>>>,
+        /// A given orthogonal `T` (2n × 2n) instead of the computed one.
+        #[serde(default)]
+        transform: Option<Vec<Vec<f64>>>,
+        /// A given `S̄` (m × 2n, acting on `T x_e`) instead of the designed one.
+        #[serde(default)]
+        surface: Option<Vec<Vec<f64>>>,
+        /// γ, the exponential convergence rate, 1/s.
+        convergence_rate: f64,
+        rho: f64,
+        epsilon: f64,
+        /// μ, ω_p and ‖z‖_max for reporting (5.15)'s bound on ρ.
+        #[serde(default)]
+        bounds: Option<LqrBoundsSpec>,
+    },
+    /// 1-SMC with an LMI sliding surface (Sec. 5.4, law 5.29).
+    MrSmcLmi {
+        reference_model: ReferenceModelSpec,
+        solution: LmiSolutionSpec,
+        /// Diagonal of `Φ` (m), positive.
+        phi_diag: Vec<f64>,
+        rho: f64,
+        epsilon: f64,
+        /// d_M of (5.20), for reporting (5.28) and (5.33).
+        #[serde(default)]
+        disturbance_bound: Option<f64>,
+    },
+    /// 2-SMC (6.17)-(6.18) with feedback linearisation (6.4).
+    Smc2 {
+        gamma: Vec<Vec<f64>>,
+        lambda: Vec<Vec<f64>>,
+        lambda_w: Vec<f64>,
+        xi_m: Vec<f64>,
+        psi_m: Vec<f64>,
+        eta: Vec<f64>,
+        /// Initial (or, with `sigma_m_fixed`, constant) σ_M.
+        sigma_m: Vec<f64>,
+        #[serde(default)]
+        sigma_m_fixed: bool,
+        #[serde(default)]
+        sway_frame: SwayFrameSpec,
+        #[serde(default)]
+        boundary_layer: f64,
+        #[serde(default = "default_substeps")]
+        substeps: usize,
+    },
+}
+
+/// The linear model and reference model of chapter 5.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceModelSpec {
+    /// Linearise about `(operating_q, 0)`.
+    pub operating_q: Vec<f64>,
+    #[serde(default)]
+    pub linearisation: LinearisationSpec,
+    #[serde(default)]
+    pub input_gain: InputGainSpec,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LinearisationSpec {
+    /// Exact Jacobian about an equilibrium (Sec. 3.3.1).
+    #[default]
+    Taylor,
+    /// Teixeira-Żak (Sec. 3.4.1).
+    TeixeiraZak,
+}
+
+/// `N` of (5.3).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InputGainSpec {
+    #[default]
+    Identity,
+    ActuatedRows,
+    Matrix(Vec<Vec<f64>>),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LqrBoundsSpec {
+    pub mu: f64,
+    pub omega_p: f64,
+    pub z_max: f64,
+}
+
+/// Where the LMI's `P` comes from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum LmiSolutionSpec {
+    /// `P = X⁻¹` of a Riccati equation with these diagonal weights.
+    Riccati {
+        state_weight_diag: Vec<f64>,
+        input_weight_diag: Vec<f64>,
+    },
+    /// A given `P` (2n × 2n), verified.
+    Given { p: Vec<Vec<f64>> },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SwayFrameSpec {
+    #[default]
+    Model,
+    Ground,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

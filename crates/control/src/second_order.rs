@@ -1,0 +1,338 @@
+//! Second-order sliding-mode control for the 3-D offshore cranes, Sec. 6.2.
+//!
+//! Feedback linearisation (6.4) makes the actuated coordinates double
+//! integrators, `q̈_a = u` (6.5). Here it is computed without the
+//! partition algebra: with `q̈ = M⁻¹ (E τ + e0 − φ − f_fr)` and `S_a` the
+//! actuated rows, `τ = (S_a M⁻¹ E)⁻¹ (u − S_a M⁻¹ (e0 − φ − f_fr))` — the
+//! same as (6.4) when `E = [I; 0]`, and also right for input maps that act
+//! on unactuated rows (the auxiliary rope of the 3-D gantry). Then
+//! `q̈_u = C u + …` with `C = S_u M⁻¹ E (S_a M⁻¹ E)⁻¹` (`= −M_uu⁻¹ M_auᵀ`).
+//!
+//! Sliding vector (6.6)/(6.20): `s = Γ ė + Λ e`, `Γ = [Γ_a Γ_u]`
+//! (`Γ_a = I` in the thesis), `e = q − q^d` on the actuated coordinates
+//! and, for the sway, either the model's swing angles or — as Sec. 6.3.2
+//! writes — the ground-frame sways `δ1`, `δ2` of (3.18). **Print:** (6.6)
+//! writes `λ_a q_a`, while (6.20) and the stated aim `q_a → q_a^d` need
+//! `λ_a (q_a − q_a^d)`; the error is used.
+//!
+//! `s̈ = G(q) u̇ + ξ` with `G = Γ_a + Γ_u C` (6.7) (for ground-frame sway,
+//! `Γ_u (J_a + J_u C)` with `J = ∂δ/∂q`). The auxiliary double integrator
+//! `ẅ = v` (6.10), `σ = s − w` (6.11), is driven by
+//! `v = (2Ψ_M + η) sign(σ − σ_M/2)` (6.18) and the physical control
+//! integrates `u̇ = G⁻¹ (−λ_w ẇ − (Ξ_M + η) sign(s_w))`, `s_w = ẇ + λ_w w`
+//! (6.15), (6.17): `u` — hence the force — is continuous.
+//!
+//! **σ_M.** (6.18) is Bartolini's sub-optimal algorithm [11], in which
+//! `σ_M` is the most recent extremal value of `σ`, updated at every
+//! extremum; with a constant `σ_M` (the thesis lists `σ_M = 10`) `σ`
+//! oscillates about `σ_M/2` without converging. Both are implemented
+//! ([`SigmaM`]); the extremal form is the default, the constant one is a
+//! scenario variant. Extrema are detected from sign changes of the
+//! difference of `σ` between integration substeps.
+//!
+//! The internal states `u`, `w`, `ẇ` are advanced by explicit Euler in
+//! `substeps` per sample with the measured `s` held.
+
+use cranetwin_dynamics::{CraneModel, Plant, VesselState};
+use nalgebra::{DMatrix, DVector, SVector};
+
+use crate::controller::{switching, ControlError, Controller, Measurement, Setpoint};
+use crate::nominal::{nominal_terms, sv_to_dv};
+
+/// How `σ_M` of (6.18) is chosen.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SigmaM {
+    /// The last extremal value of `σ` (sub-optimal algorithm), starting
+    /// from these values.
+    Extremal(DVector<f64>),
+    /// Constant values.
+    Fixed(DVector<f64>),
+}
+
+/// In which frame the sliding vector sees the sway.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SwayFrame {
+    /// The model's own swing coordinates.
+    Model,
+    /// The ground-frame sways `δ1`, `δ2` of (3.18), unactuated
+    /// coordinate `j` ↔ `δ_{j+1}` (at most two unactuated coordinates).
+    Ground,
+}
+
+/// Gains of the 2-SMC (6.17)-(6.18).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SecondOrderGains {
+    /// Γ = [Γ_a Γ_u], m × n; Γ_a nonsingular.
+    pub gamma: DMatrix<f64>,
+    /// Λ = [Λ_a Λ_u], m × n.
+    pub lambda: DMatrix<f64>,
+    /// λ_w per sliding variable.
+    pub lambda_w: DVector<f64>,
+    /// Ξ_M: bound of `ξ`.
+    pub xi_m: DVector<f64>,
+    /// Ψ_M: bound of `s̈` (6.19).
+    pub psi_m: DVector<f64>,
+    pub eta: DVector<f64>,
+    pub sigma_m: SigmaM,
+    pub sway: SwayFrame,
+    /// Boundary layer of `sign(s_w)` (0: the sign function).
+    pub boundary_layer: f64,
+    /// Euler substeps of the internal states per sample.
+    pub substeps: usize,
+}
+
+/// The 2-SMC of Sec. 6.2 on a nominal model.
+pub struct SecondOrderSlidingMode<M, const N: usize> {
+    model: Plant<M, N>,
+    gains: SecondOrderGains,
+    /// `u` (the commanded q̈_a), `w`, `ẇ`, σ_M, previous σ and its
+    /// direction of change.
+    u: DVector<f64>,
+    w: DVector<f64>,
+    w_dot: DVector<f64>,
+    sigma_m: DVector<f64>,
+    sigma_prev: DVector<f64>,
+    sigma_dir: Vec<f64>,
+    last_t: Option<f64>,
+    signals: Vec<f64>,
+}
+
+fn unactuated<M: CraneModel<N>, const N: usize>() -> Vec<usize> {
+    (0..N).filter(|i| !M::COORDINATES[*i].actuated).collect()
+}
+
+fn actuated<M: CraneModel<N>, const N: usize>() -> Vec<usize> {
+    (0..N).filter(|i| M::COORDINATES[*i].actuated).collect()
+}
+
+impl<M: CraneModel<N>, const N: usize> SecondOrderSlidingMode<M, N> {
+    /// Fails (with the reason) on gains of the wrong shape.
+    pub fn new(model: Plant<M, N>, gains: SecondOrderGains) -> Result<Self, String> {
+        let m = M::ACTUATORS.len();
+        if actuated::<M, N>().len() != m {
+            return Err(format!(
+                "the 2-SMC needs one actuator per actuated coordinate ({} vs {m})",
+                actuated::<M, N>().len()
+            ));
+        }
+        for (what, mat) in [("gamma", &gains.gamma), ("lambda", &gains.lambda)] {
+            if mat.shape() != (m, N) {
+                return Err(format!("{what}: expected {m}×{N}"));
+            }
+        }
+        for (what, v) in [
+            ("lambda_w", &gains.lambda_w),
+            ("xi_m", &gains.xi_m),
+            ("psi_m", &gains.psi_m),
+            ("eta", &gains.eta),
+        ] {
+            if v.len() != m || v.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
+                return Err(format!("{what}: expected {m} non-negative values"));
+            }
+        }
+        let sm = match &gains.sigma_m {
+            SigmaM::Extremal(v) | SigmaM::Fixed(v) => v,
+        };
+        if sm.len() != m || sm.iter().any(|x| !x.is_finite()) {
+            return Err(format!("sigma_m: expected {m} finite values"));
+        }
+        if gains.sway == SwayFrame::Ground && unactuated::<M, N>().len() > 2 {
+            return Err("ground-frame sway: at most two unactuated coordinates".into());
+        }
+        if gains.substeps == 0 {
+            return Err("substeps: at least 1".into());
+        }
+        if !(gains.boundary_layer.is_finite() && gains.boundary_layer >= 0.0) {
+            return Err("boundary_layer: must be non-negative".into());
+        }
+        let sigma_m = sm.clone();
+        Ok(Self {
+            model,
+            gains,
+            u: DVector::zeros(m),
+            w: DVector::zeros(m),
+            w_dot: DVector::zeros(m),
+            sigma_m,
+            sigma_prev: DVector::zeros(m),
+            sigma_dir: vec![0.0; m],
+            last_t: None,
+            signals: vec![0.0; 4 * m],
+        })
+    }
+
+    /// Ground-frame sway and its rate, and `J = ∂δ/∂q` (2 × N), by central
+    /// differences (the sway is a smooth function of `q` and the pose).
+    fn ground_sway(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        v: &VesselState,
+    ) -> ([f64; 2], [f64; 2], DMatrix<f64>) {
+        let h = 1e-6;
+        let d0 = self.model.ground_sway(q, v);
+        let moved = |sgn: f64| {
+            let mut vv = *v;
+            let p = v.pose.to_array();
+            let r = v.rate.to_array();
+            vv.pose = cranetwin_dynamics::Pose6::from_array(std::array::from_fn(|i| {
+                p[i] + sgn * h * r[i]
+            }));
+            self.model.ground_sway(&(q + qd * (sgn * h)), &vv)
+        };
+        let (p, n) = (moved(1.0), moved(-1.0));
+        let rate = [(p[0] - n[0]) / (2.0 * h), (p[1] - n[1]) / (2.0 * h)];
+        let mut j = DMatrix::zeros(2, N);
+        for k in 0..N {
+            let mut qp = *q;
+            let mut qn = *q;
+            qp[k] += h;
+            qn[k] -= h;
+            let (a, b) = (
+                self.model.ground_sway(&qp, v),
+                self.model.ground_sway(&qn, v),
+            );
+            j[(0, k)] = (a[0] - b[0]) / (2.0 * h);
+            j[(1, k)] = (a[1] - b[1]) / (2.0 * h);
+        }
+        (d0, rate, j)
+    }
+}
+
+impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<M, N> {
+    fn kind(&self) -> &'static str {
+        "smc2"
+    }
+
+    fn control(
+        &mut self,
+        m: &Measurement<N>,
+        r: &Setpoint<N>,
+        out: &mut [f64],
+    ) -> Result<(), ControlError> {
+        let g_ = &self.gains;
+        let ma = M::ACTUATORS.len();
+        let act = actuated::<M, N>();
+        let una = unactuated::<M, N>();
+        let vessel = self.model.effective_vessel(m.t, &m.vessel)?;
+        let nt = nominal_terms(&self.model, m, true)?;
+        let fr = sv_to_dv(&self.model.friction_force(&m.qd, true));
+        let chol = nalgebra::Cholesky::new(nt.mass_matrix.clone())
+            .ok_or(ControlError::SingularInputGain { t: m.t })?;
+        let minv_e = chol.solve(&nt.input_map);
+        let drift = chol.solve(&(&nt.input_offset - &nt.phi - fr));
+        let g_in = minv_e.select_rows(act.iter());
+        let g_in_lu = g_in.clone().lu();
+        let g_in_inv = g_in_lu
+            .try_inverse()
+            .ok_or(ControlError::SingularInputGain { t: m.t })?;
+        // q̈ = minv_e τ + drift, τ = G_in⁻¹ (u − drift_a) ⇒ q̈ = (minv_e G_in⁻¹) u + …
+        let c_full = &minv_e * &g_in_inv; // N × m; actuated rows = I
+
+        let mut e = sv_to_dv(&(m.q - r.q));
+        let mut ed = sv_to_dv(&(m.qd - r.qd));
+        let mut qdd_per_u = c_full.clone();
+        if g_.sway == SwayFrame::Ground {
+            let (d, dd, j) = self.ground_sway(&m.q, &m.qd, &vessel);
+            let jc = &j * &c_full; // 2 × m
+            for (k, &i) in una.iter().enumerate() {
+                e[i] = d[k];
+                ed[i] = dd[k];
+                qdd_per_u.row_mut(i).copy_from(&jc.row(k));
+            }
+        }
+        let s = &g_.gamma * &ed + &g_.lambda * &e;
+        if !s.iter().all(|v| v.is_finite()) {
+            return Err(ControlError::NonFinite {
+                t: m.t,
+                quantity: "sliding variable",
+            });
+        }
+        let gmat = &g_.gamma * &qdd_per_u; // m × m
+        let g_inv = gmat
+            .try_inverse()
+            .ok_or(ControlError::SingularInputGain { t: m.t })?;
+
+        let dt_sample = match self.last_t {
+            None => {
+                self.w.copy_from(&s);
+                self.w_dot.fill(0.0);
+                self.u.fill(0.0);
+                self.sigma_prev.fill(0.0);
+                self.sigma_dir.iter_mut().for_each(|d| *d = 0.0);
+                0.0
+            }
+            Some(t0) => (m.t - t0).max(0.0),
+        };
+        self.last_t = Some(m.t);
+        let h = dt_sample / g_.substeps as f64;
+        let extremal = matches!(g_.sigma_m, SigmaM::Extremal(_));
+        let mut sigma = &s - &self.w;
+        let mut s_w = &self.w_dot + self.w.component_mul(&g_.lambda_w);
+        if h > 0.0 {
+            for _ in 0..g_.substeps {
+                sigma = &s - &self.w;
+                for i in 0..ma {
+                    let diff = sigma[i] - self.sigma_prev[i];
+                    let dir = diff.signum();
+                    if extremal
+                        && diff != 0.0
+                        && self.sigma_dir[i] != 0.0
+                        && dir != self.sigma_dir[i]
+                    {
+                        self.sigma_m[i] = self.sigma_prev[i];
+                    }
+                    if diff != 0.0 {
+                        self.sigma_dir[i] = dir;
+                    }
+                }
+                self.sigma_prev.copy_from(&sigma);
+                let v = DVector::from_fn(ma, |i, _| {
+                    (2.0 * g_.psi_m[i] + g_.eta[i])
+                        * switching(sigma[i] - 0.5 * self.sigma_m[i], 0.0)
+                });
+                s_w = &self.w_dot + self.w.component_mul(&g_.lambda_w);
+                let rhs = DVector::from_fn(ma, |i, _| {
+                    -g_.lambda_w[i] * self.w_dot[i]
+                        - (g_.xi_m[i] + g_.eta[i]) * switching(s_w[i], g_.boundary_layer)
+                });
+                let u_dot = &g_inv * rhs;
+                self.u.axpy(h, &u_dot, 1.0);
+                self.w.axpy(h, &self.w_dot.clone(), 1.0);
+                self.w_dot.axpy(h, &v, 1.0);
+            }
+        }
+        let drift_a = drift.select_rows(act.iter());
+        let tau = &g_in_inv * (&self.u - drift_a);
+        if !tau.iter().all(|v| v.is_finite()) {
+            return Err(ControlError::NonFinite {
+                t: m.t,
+                quantity: "control",
+            });
+        }
+        out.copy_from_slice(tau.as_slice());
+        self.signals[..ma].copy_from_slice(s.as_slice());
+        self.signals[ma..2 * ma].copy_from_slice(sigma.as_slice());
+        self.signals[2 * ma..3 * ma].copy_from_slice(s_w.as_slice());
+        self.signals[3 * ma..].copy_from_slice(self.u.as_slice());
+        Ok(())
+    }
+
+    fn signal_names(&self) -> Vec<String> {
+        let m = M::ACTUATORS.len();
+        let names = ["s", "sigma", "s_w", "u_aux"];
+        names
+            .iter()
+            .flat_map(|n| (1..=m).map(move |i| format!("{n}{i}")))
+            .collect()
+    }
+
+    fn signals(&self) -> &[f64] {
+        &self.signals
+    }
+
+    fn reset(&mut self) {
+        self.last_t = None;
+        let (SigmaM::Extremal(v) | SigmaM::Fixed(v)) = &self.gains.sigma_m;
+        self.sigma_m.copy_from(v);
+    }
+}

@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 
+use crate::reproduce::{self, Outcome};
 use crate::{bench, model_cmd};
 
 #[derive(Debug, Parser)]
@@ -37,6 +38,25 @@ pub enum Command {
         /// Directory for NAME.csv and NAME.metrics.json.
         #[arg(long, default_value = "out")]
         out: PathBuf,
+    },
+    /// Run the thesis scenarios of the reproduction manifest and write the
+    /// report (thesis beside ours, figures as SVG); with --check, compare
+    /// instead and exit 1 if anything is stale.
+    Reproduce {
+        /// Folder of the scenario files.
+        #[arg(long, default_value = "scenarios")]
+        scenarios: PathBuf,
+        /// The manifest [default: SCENARIOS/reproduction.json].
+        #[arg(long)]
+        manifest: Option<PathBuf>,
+        /// The report; its figures go to the folder of the same name beside
+        /// it (docs/reproduction/).
+        #[arg(long, default_value = "docs/reproduction.md")]
+        out: PathBuf,
+        /// Regenerate in memory and compare with the files on disk; change
+        /// nothing.
+        #[arg(long)]
+        check: bool,
     },
 }
 
@@ -134,6 +154,49 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             if faulted {
                 eprintln!("cranetwin: the run faulted; see \"fault\" in the metrics");
                 return Ok(ExitCode::from(1));
+            }
+        }
+        Command::Reproduce {
+            scenarios,
+            manifest,
+            out: report,
+            check,
+        } => {
+            let opts = reproduce::Options {
+                scenarios,
+                manifest,
+                out: report,
+                check,
+            };
+            match reproduce::reproduce(&opts)? {
+                Outcome::Written(w) => {
+                    for p in &w.changed {
+                        writeln!(out, "wrote {}", p.display())?;
+                    }
+                    for p in &w.removed {
+                        writeln!(out, "removed {}", p.display())?;
+                    }
+                    writeln!(
+                        out,
+                        "{} file(s) written, {} unchanged, {} removed",
+                        w.changed.len(),
+                        w.unchanged,
+                        w.removed.len()
+                    )?;
+                }
+                Outcome::UpToDate { files } => {
+                    writeln!(out, "up to date: {files} file(s)")?;
+                }
+                Outcome::Stale(problems) => {
+                    for p in &problems {
+                        eprintln!("{p}");
+                    }
+                    eprintln!(
+                        "cranetwin: the reproduction is out of date; run \
+                         `cargo run --release -p cranetwin -- reproduce` and commit the result"
+                    );
+                    return Ok(ExitCode::from(1));
+                }
             }
         }
         Command::Bench(BenchCommand::Engine {

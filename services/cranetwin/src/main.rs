@@ -1,12 +1,14 @@
 //! `cranetwin`: digital twins of cranes on moving vessels.
 //!
 //! Today the binary inspects plants (`model eval`, `model linearize`,
-//! `model describe`), runs scenario files (`simulate`) and benchmarks the
-//! dynamics engine (`bench engine`).
+//! `model describe`), runs scenario files (`simulate`), reproduces the
+//! thesis's results (`reproduce`) and benchmarks the dynamics engine
+//! (`bench engine`).
 
 mod bench;
 mod cli;
 mod model_cmd;
+mod reproduce;
 mod simulate;
 
 use clap::Parser;

@@ -12,6 +12,8 @@ fn scenarios() -> Vec<(String, Scenario)> {
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        // The reproduction manifest (`cranetwin reproduce`) is not a scenario.
+        .filter(|p| p.file_name().is_some_and(|n| n != "reproduction.json"))
         .map(|p| {
             let text = std::fs::read_to_string(&p).unwrap();
             let s: Scenario =

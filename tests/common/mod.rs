@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 use std::io::Write;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 pub struct Run {
@@ -12,7 +13,19 @@ pub struct Run {
 
 /// Runs `cranetwin ARGS` with `stdin` and waits for it.
 pub fn cranetwin(args: &[&str], stdin: &str) -> Run {
+    cranetwin_in(Path::new("."), args, stdin)
+}
+
+/// The workspace root, where the commands' default paths (`scenarios/`,
+/// `docs/`) resolve.
+pub fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Runs `cranetwin ARGS` in `dir` with `stdin` and waits for it.
+pub fn cranetwin_in(dir: &Path, args: &[&str], stdin: &str) -> Run {
     let mut child = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
+        .current_dir(dir)
         .args(args)
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())

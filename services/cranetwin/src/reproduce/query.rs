@@ -495,6 +495,7 @@ mod tests {
             fault: None,
             record_every: 1,
             surface_band: 0.01,
+            design: None,
         }
     }
 

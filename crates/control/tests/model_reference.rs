@@ -30,6 +30,22 @@ fn gantry(rope_m: f64) -> ReferenceModel {
     .unwrap()
 }
 
+/// The sliding motion of a surface, computed two ways: from a design's
+/// reduced matrix and from the projected dynamics on null(S).
+fn assert_same_real_parts(reduced: &DMatrix<f64>, rm: &ReferenceModel, s: &DMatrix<f64>, tol: f64) {
+    let mut a: Vec<f64> = reduced.complex_eigenvalues().iter().map(|e| e.re).collect();
+    let mut b: Vec<f64> = sliding_eigenvalues(rm, s)
+        .unwrap()
+        .iter()
+        .map(|e| e.re)
+        .collect();
+    a.sort_by(f64::total_cmp);
+    b.sort_by(f64::total_cmp);
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() < tol, "{a:?} vs {b:?}");
+    }
+}
+
 fn printed_t() -> DMatrix<f64> {
     DMatrix::from_row_slice(
         6,
@@ -98,17 +114,7 @@ fn lqr_surface_design_is_consistent() {
     assert!(s.riccati_relative_residual < 1e-9);
     let a_bar = &s.t * &rm.a_d * s.t.transpose();
     let reduced = a_bar.view((0, 0), (4, 4)) - a_bar.view((0, 4), (4, 2)) * &s.l_s;
-    let mut a: Vec<f64> = reduced.complex_eigenvalues().iter().map(|e| e.re).collect();
-    let mut b: Vec<f64> = sliding_eigenvalues(&rm, &s.s_x())
-        .unwrap()
-        .iter()
-        .map(|e| e.re)
-        .collect();
-    a.sort_by(f64::total_cmp);
-    b.sort_by(f64::total_cmp);
-    for (x, y) in a.iter().zip(&b) {
-        assert!((x - y).abs() < 1e-9, "{a:?} vs {b:?}");
-    }
+    assert_same_real_parts(&reduced.into_owned(), &rm, &s.s_x(), 1e-9);
     assert!(s.sliding_abscissa < 0.0);
 }
 
@@ -237,17 +243,7 @@ fn lmi_surface_construction_and_printed_p() {
             .copy_from(&(&d.p * &d.theta));
         ts_inv.view_mut((0, 4), (6, 2)).copy_from(&rm.b);
         assert!((ts * ts_inv - DMatrix::<f64>::identity(6, 6)).amax() < 1e-9);
-        let mut a: Vec<f64> = d.a1.complex_eigenvalues().iter().map(|e| e.re).collect();
-        let mut b: Vec<f64> = sliding_eigenvalues(&rm, &d.s)
-            .unwrap()
-            .iter()
-            .map(|e| e.re)
-            .collect();
-        a.sort_by(f64::total_cmp);
-        b.sort_by(f64::total_cmp);
-        for (x, y) in a.iter().zip(&b) {
-            assert!((x - y).abs() < 1e-7, "{a:?} vs {b:?}");
-        }
+        assert_same_real_parts(&d.a1, &rm, &d.s, 1e-7);
         // (5.32) with Q1 = I.
         let res = &d.p1 * &d.a1 + d.a1.transpose() * &d.p1 + DMatrix::<f64>::identity(4, 4);
         assert!(res.amax() < 1e-9);

@@ -6,4 +6,5 @@ mod lyapunov;
 mod riccati;
 
 pub use lyapunov::{lyapunov, LyapunovError};
+pub(crate) use riccati::abscissa;
 pub use riccati::{care, CareSolution, RiccatiError};

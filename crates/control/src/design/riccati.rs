@@ -67,7 +67,8 @@ fn residual(
     a.transpose() * x + x * a - x * s * x + q
 }
 
-fn abscissa(m: &DMatrix<f64>) -> f64 {
+/// Largest real part of the eigenvalues (the spectral abscissa).
+pub(crate) fn abscissa(m: &DMatrix<f64>) -> f64 {
     m.complex_eigenvalues()
         .iter()
         .map(|e| e.re)

@@ -29,6 +29,7 @@ use nalgebra::{DMatrix, DVector, SVector};
 use thiserror::Error;
 
 use crate::controller::ControlError;
+pub(crate) use crate::design::abscissa;
 use crate::design::{LyapunovError, RiccatiError};
 use crate::nominal::gravity_feedforward;
 
@@ -191,14 +192,6 @@ impl ReferenceModel {
     }
 }
 
-/// Largest real part of the eigenvalues.
-pub(crate) fn abscissa(m: &DMatrix<f64>) -> f64 {
-    m.complex_eigenvalues()
-        .iter()
-        .map(|e| e.re)
-        .fold(f64::NEG_INFINITY, f64::max)
-}
-
 /// Largest eigenvalue of a symmetric matrix.
 pub(crate) fn largest_symmetric_eigenvalue(m: &DMatrix<f64>) -> f64 {
     let sym = (m + m.transpose()) * 0.5;
@@ -225,22 +218,12 @@ pub fn sliding_motion(rm: &ReferenceModel, s: &DMatrix<f64>) -> Result<DMatrix<f
         .try_inverse()
         .ok_or(DesignError::Singular("Λ = S B"))?;
     let projector = DMatrix::<f64>::identity(n, n) - &rm.b * lambda_inv * s;
-    // Orthonormal basis of null(S): the last 2n − m right singular vectors.
-    let svd = s.clone().svd(false, true);
-    let v_t = svd.v_t.ok_or(DesignError::Singular("S"))?;
-    // `svd` of an m × 2n matrix gives only m rows of Vᵀ: complete them.
-    let basis = null_space_basis(&v_t, n, m);
+    // Orthonormal basis of null(S) = the complement of range(Sᵀ): the
+    // first 2n − m rows of the regular-form transform of Sᵀ.
+    let basis = lqr_surface::regular_form_transform(&s.transpose())
+        .rows(0, n - m)
+        .transpose();
     Ok(basis.transpose() * projector * &rm.a_d * &basis)
-}
-
-/// An orthonormal basis (2n × (2n − m)) of the complement of the row space
-/// spanned by the m orthonormal rows `v_t`.
-fn null_space_basis(v_t: &DMatrix<f64>, n: usize, m: usize) -> DMatrix<f64> {
-    let mut aug = DMatrix::zeros(n, m + n);
-    aug.view_mut((0, 0), (n, m)).copy_from(&v_t.transpose());
-    aug.view_mut((0, m), (n, n)).fill_with_identity();
-    let q = aug.qr().q();
-    q.columns(m, n - m).into_owned()
 }
 
 /// Eigenvalues of the sliding motion, sorted by real part (largest first).

@@ -93,6 +93,11 @@ pub struct SecondOrderSlidingMode<M, const N: usize> {
     sigma_m: DVector<f64>,
     sigma_prev: DVector<f64>,
     sigma_dir: Vec<f64>,
+    /// Work vectors of the substeps: σ, s_w, the bracket of (6.17), u̇.
+    sigma: DVector<f64>,
+    s_w: DVector<f64>,
+    rhs: DVector<f64>,
+    u_dot: DVector<f64>,
     last_t: Option<f64>,
     signals: Vec<f64>,
 }
@@ -155,6 +160,10 @@ impl<M: CraneModel<N>, const N: usize> SecondOrderSlidingMode<M, N> {
             sigma_m,
             sigma_prev: DVector::zeros(m),
             sigma_dir: vec![0.0; m],
+            sigma: DVector::zeros(m),
+            s_w: DVector::zeros(m),
+            rhs: DVector::zeros(m),
+            u_dot: DVector::zeros(m),
             last_t: None,
             signals: vec![0.0; 4 * m],
         })
@@ -266,13 +275,16 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
         self.last_t = Some(m.t);
         let h = dt_sample / g_.substeps as f64;
         let extremal = matches!(g_.sigma_m, SigmaM::Extremal(_));
-        let mut sigma = &s - &self.w;
-        let mut s_w = &self.w_dot + self.w.component_mul(&g_.lambda_w);
+        // The substeps run on preallocated vectors.
+        for i in 0..ma {
+            self.sigma[i] = s[i] - self.w[i];
+            self.s_w[i] = self.w_dot[i] + g_.lambda_w[i] * self.w[i];
+        }
         if h > 0.0 {
             for _ in 0..g_.substeps {
-                sigma = &s - &self.w;
                 for i in 0..ma {
-                    let diff = sigma[i] - self.sigma_prev[i];
+                    let sigma = s[i] - self.w[i];
+                    let diff = sigma - self.sigma_prev[i];
                     let dir = diff.signum();
                     if extremal
                         && diff != 0.0
@@ -284,21 +296,20 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
                     if diff != 0.0 {
                         self.sigma_dir[i] = dir;
                     }
+                    self.sigma[i] = sigma;
+                    self.sigma_prev[i] = sigma;
+                    self.s_w[i] = self.w_dot[i] + g_.lambda_w[i] * self.w[i];
+                    self.rhs[i] = -g_.lambda_w[i] * self.w_dot[i]
+                        - (g_.xi_m[i] + g_.eta[i]) * switching(self.s_w[i], g_.boundary_layer);
                 }
-                self.sigma_prev.copy_from(&sigma);
-                let v = DVector::from_fn(ma, |i, _| {
-                    (2.0 * g_.psi_m[i] + g_.eta[i])
-                        * switching(sigma[i] - 0.5 * self.sigma_m[i], 0.0)
-                });
-                s_w = &self.w_dot + self.w.component_mul(&g_.lambda_w);
-                let rhs = DVector::from_fn(ma, |i, _| {
-                    -g_.lambda_w[i] * self.w_dot[i]
-                        - (g_.xi_m[i] + g_.eta[i]) * switching(s_w[i], g_.boundary_layer)
-                });
-                let u_dot = &g_inv * rhs;
-                self.u.axpy(h, &u_dot, 1.0);
-                self.w.axpy(h, &self.w_dot.clone(), 1.0);
-                self.w_dot.axpy(h, &v, 1.0);
+                self.u_dot.gemv(1.0, &g_inv, &self.rhs, 0.0);
+                self.u.axpy(h, &self.u_dot, 1.0);
+                for i in 0..ma {
+                    let v = (2.0 * g_.psi_m[i] + g_.eta[i])
+                        * switching(self.sigma[i] - 0.5 * self.sigma_m[i], 0.0);
+                    self.w[i] += h * self.w_dot[i];
+                    self.w_dot[i] += h * v;
+                }
             }
         }
         let drift_a = drift.select_rows(act.iter());
@@ -311,8 +322,8 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
         }
         out.copy_from_slice(tau.as_slice());
         self.signals[..ma].copy_from_slice(s.as_slice());
-        self.signals[ma..2 * ma].copy_from_slice(sigma.as_slice());
-        self.signals[2 * ma..3 * ma].copy_from_slice(s_w.as_slice());
+        self.signals[ma..2 * ma].copy_from_slice(self.sigma.as_slice());
+        self.signals[2 * ma..3 * ma].copy_from_slice(self.s_w.as_slice());
         self.signals[3 * ma..].copy_from_slice(self.u.as_slice());
         Ok(())
     }

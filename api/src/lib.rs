@@ -2,4 +2,6 @@
 //! Every quantity is SI, angles in radians; field names carry a unit where
 //! it is not obvious from the coordinate list.
 
+pub mod bus;
+pub mod feed;
 pub mod model;

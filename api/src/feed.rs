@@ -1,0 +1,195 @@
+//! The motion-feed format, version 1: one sample of a vessel's motion as a
+//! motion reference unit (MRU) reports it. Sent as one JSON object per
+//! Zenoh `put` on a feed key (see [`crate::bus`]), or in batches in the body
+//! of `POST /api/v1/twins/{id}/feed`.
+//!
+//! Time is the sender's clock in seconds since the Unix epoch (the
+//! service maps it to run time by its own clock, so sender and service need
+//! synchronised clocks, as an MRU on a vessel network with NTP or PTP has).
+//! Angles are radians, heave metres up. Rates and accelerations are
+//! optional: when a sample has none the service estimates them from the
+//! samples around it.
+
+use serde::{Deserialize, Serialize};
+
+/// The version this crate writes and the service reads.
+pub const FEED_FORMAT_VERSION: u32 = 1;
+
+/// How far a sample can be trusted, as the sensor says.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SampleStatus {
+    /// Full accuracy.
+    #[default]
+    Ok,
+    /// Usable with reduced accuracy (the sensor is settling, aiding lost).
+    Degraded,
+    /// Not usable: the service rejects it and counts it.
+    Invalid,
+}
+
+/// Time derivatives of the four measured coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionRates {
+    pub heave_m_s: f64,
+    pub roll_rad_s: f64,
+    pub pitch_rad_s: f64,
+    pub yaw_rad_s: f64,
+}
+
+/// Second time derivatives of the four measured coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionAccelerations {
+    pub heave_m_s2: f64,
+    pub roll_rad_s2: f64,
+    pub pitch_rad_s2: f64,
+    pub yaw_rad_s2: f64,
+}
+
+/// One motion sample (format version 1).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionSample {
+    /// Format version; must be [`FEED_FORMAT_VERSION`].
+    pub version: u32,
+    /// Sender's clock, s since the Unix epoch.
+    pub time_s: f64,
+    /// Heave, m, positive up.
+    pub heave_m: f64,
+    /// Roll, rad (thesis φ), positive starboard down.
+    pub roll_rad: f64,
+    /// Pitch, rad (thesis ψ), positive bow down.
+    pub pitch_rad: f64,
+    /// Yaw, rad, positive bow to port.
+    #[serde(default)]
+    pub yaw_rad: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rates: Option<MotionRates>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accelerations: Option<MotionAccelerations>,
+    #[serde(default)]
+    pub status: SampleStatus,
+}
+
+/// Why a sample was not accepted. Counted per twin and in `/metrics`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RejectReason {
+    /// Not JSON, or not a version-1 sample.
+    Malformed,
+    UnsupportedVersion,
+    /// A value is NaN or infinite.
+    NotFinite,
+    /// Older than the last accepted sample.
+    OutOfOrder,
+    /// Same time as the last accepted sample.
+    Duplicate,
+    /// The sensor marked it invalid.
+    Invalid,
+}
+
+impl RejectReason {
+    pub const ALL: [RejectReason; 6] = [
+        RejectReason::Malformed,
+        RejectReason::UnsupportedVersion,
+        RejectReason::NotFinite,
+        RejectReason::OutOfOrder,
+        RejectReason::Duplicate,
+        RejectReason::Invalid,
+    ];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RejectReason::Malformed => "malformed",
+            RejectReason::UnsupportedVersion => "unsupported_version",
+            RejectReason::NotFinite => "not_finite",
+            RejectReason::OutOfOrder => "out_of_order",
+            RejectReason::Duplicate => "duplicate",
+            RejectReason::Invalid => "invalid",
+        }
+    }
+}
+
+impl MotionSample {
+    /// The checks that need no history: version, finiteness, status.
+    pub fn check(&self) -> Result<(), RejectReason> {
+        if self.version != FEED_FORMAT_VERSION {
+            return Err(RejectReason::UnsupportedVersion);
+        }
+        let mut values = vec![
+            self.time_s,
+            self.heave_m,
+            self.roll_rad,
+            self.pitch_rad,
+            self.yaw_rad,
+        ];
+        if let Some(r) = &self.rates {
+            values.extend([r.heave_m_s, r.roll_rad_s, r.pitch_rad_s, r.yaw_rad_s]);
+        }
+        if let Some(a) = &self.accelerations {
+            values.extend([a.heave_m_s2, a.roll_rad_s2, a.pitch_rad_s2, a.yaw_rad_s2]);
+        }
+        if values.iter().any(|v| !v.is_finite()) {
+            return Err(RejectReason::NotFinite);
+        }
+        if self.status == SampleStatus::Invalid {
+            return Err(RejectReason::Invalid);
+        }
+        Ok(())
+    }
+
+    /// Parses one Zenoh payload. JSON cannot carry NaN, so a sensor that
+    /// lost a value sends `null`, which is malformed here.
+    pub fn from_json(bytes: &[u8]) -> Result<MotionSample, RejectReason> {
+        let s: MotionSample = serde_json::from_slice(bytes).map_err(|_| RejectReason::Malformed)?;
+        s.check()?;
+        Ok(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> MotionSample {
+        MotionSample {
+            version: 1,
+            time_s: 1_765_000_000.25,
+            heave_m: 0.5,
+            roll_rad: 0.02,
+            pitch_rad: -0.01,
+            yaw_rad: 0.0,
+            rates: None,
+            accelerations: None,
+            status: SampleStatus::Ok,
+        }
+    }
+
+    #[test]
+    fn round_trips_and_names_its_rejections() {
+        let s = sample();
+        let json = serde_json::to_vec(&s).unwrap();
+        assert_eq!(MotionSample::from_json(&json), Ok(s));
+        assert_eq!(MotionSample::from_json(b"{"), Err(RejectReason::Malformed));
+        let null_roll =
+            br#"{"version":1,"time_s":1.0,"heave_m":0.0,"roll_rad":null,"pitch_rad":0.0}"#;
+        assert_eq!(
+            MotionSample::from_json(null_roll),
+            Err(RejectReason::Malformed)
+        );
+        let v2 = MotionSample { version: 2, ..s };
+        assert_eq!(v2.check(), Err(RejectReason::UnsupportedVersion));
+        let nan = MotionSample {
+            heave_m: f64::NAN,
+            ..s
+        };
+        assert_eq!(nan.check(), Err(RejectReason::NotFinite));
+        let bad = MotionSample {
+            status: SampleStatus::Invalid,
+            ..s
+        };
+        assert_eq!(bad.check(), Err(RejectReason::Invalid));
+    }
+}

@@ -32,6 +32,7 @@ use crate::scenario::{
     ControllerSpec, InputGainSpec, LawSpec, LinearisationSpec, LmiSolutionSpec, ReferenceModelSpec,
     ReferenceSpec, Scenario, SeaSpec, SwayFrameSpec, TanhChannelSpec, TransferChannelSpec,
 };
+use crate::track::VesselTrack;
 
 /// A scenario that cannot be run as written.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -203,6 +204,17 @@ pub fn exogenous<const N: usize>(s: &Scenario) -> Result<Exogenous<N>, BuildErro
     let vessel: Box<dyn cranetwin_dynamics::VesselMotion + Send + Sync> = match &s.sea {
         SeaSpec::Still => Box::new(StillVessel),
         SeaSpec::Regular { waves } => Box::new(waves.clone()),
+        SeaSpec::Replay { samples } => {
+            if samples.len() < 2 {
+                return Err(BuildError::new(
+                    "sea.samples",
+                    "a replay needs at least two samples",
+                ));
+            }
+            let track = VesselTrack::from_rows(samples)
+                .map_err(|(i, e)| BuildError::new(format!("sea.samples[{i}]"), e.to_string()))?;
+            Box::new(track)
+        }
     };
     let mut x = Exogenous::with_vessel(vessel);
     if let Some(w) = &s.wind_velocity_m_s {

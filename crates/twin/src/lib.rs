@@ -11,6 +11,7 @@ pub mod csv;
 pub mod metrics;
 pub mod run;
 pub mod scenario;
+pub mod track;
 
-pub use run::{run_scenario, RunError, RunOutput};
+pub use run::{run_scenario, stepper, LiveFeed, RunError, RunOutput, StepStatus, TwinStepper};
 pub use scenario::Scenario;

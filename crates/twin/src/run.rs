@@ -12,8 +12,14 @@ use nalgebra::SVector;
 use serde::Serialize;
 use thiserror::Error;
 
-use crate::build::{self, BuildError};
-use crate::scenario::{ReferenceSpec, Scenario};
+use cranetwin_control::controller::Sampled;
+use cranetwin_dynamics::signal::Exogenous;
+use cranetwin_dynamics::vessel::VesselMotion;
+use cranetwin_dynamics::Environment;
+
+use crate::build::{self, BoxedProfile, BuildError};
+use crate::scenario::{PayloadChange, ReferenceSpec, Scenario};
+use crate::track::{TrackReject, TrackSample, VesselTrack};
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum RunError {
@@ -80,212 +86,485 @@ impl RunOutput {
 
 /// Runs a scenario to its end or to the first fault.
 pub fn run_scenario(s: &Scenario) -> Result<RunOutput, RunError> {
-    let plant = s
-        .model
-        .build()
-        .map_err(|e| BuildError::new(format!("model.{}", e.field), e.reason))?;
-    match plant {
-        AnyPlant::LabGantry2d(p) => run(s, p),
-        AnyPlant::LabGantry3d(p) => run(s, p),
-        AnyPlant::Gantry2d(p) => run(s, p),
-        AnyPlant::Gantry3d(p) => run(s, p),
-        AnyPlant::Boom2d(p) => run(s, p),
-        AnyPlant::Boom3d(p) => run(s, p),
-    }
-}
-
-fn run<M: CraneModel<N>, const N: usize>(
-    s: &Scenario,
-    mut plant: Plant<M, N>,
-) -> Result<RunOutput, RunError>
-where
-    Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,
-{
-    build::positive("duration_s", s.duration_s)?;
-    build::positive("step_s", s.step_s)?;
-    if s.record_every == 0 {
-        return Err(BuildError::new("record_every", "must be at least 1").into());
-    }
-    if s.initial.q.len() != N {
-        return Err(BuildError::new(
-            "initial.q",
-            format!("expected {N} values, got {}", s.initial.q.len()),
-        )
-        .into());
-    }
-    let qd0 = s.initial.q_dot.clone().unwrap_or_else(|| vec![0.0; N]);
-    if qd0.len() != N {
-        return Err(BuildError::new(
-            "initial.q_dot",
-            format!("expected {N} values, got {}", qd0.len()),
-        )
-        .into());
-    }
-    let mut state = State::<N> {
-        q: SVector::from_fn(|i, _| s.initial.q[i]),
-        qd: SVector::from_fn(|i, _| qd0[i]),
-    };
-    plant
-        .check_state(0.0, &state.q, &state.qd)
-        .map_err(|e| BuildError::new("initial", e.to_string()))?;
-    if s.reference.len() != N {
-        return Err(BuildError::new(
-            "reference",
-            format!(
-                "expected {N} references (one per coordinate), got {}",
-                s.reference.len()
-            ),
-        )
-        .into());
-    }
-    let refs = s
-        .reference
-        .iter()
-        .enumerate()
-        .map(|(i, r)| build::reference(i, r))
-        .collect::<Result<Vec<_>, _>>()?;
-    let exo = build::exogenous::<N>(s)?;
-    let roll_refs: Vec<(usize, f64)> = s
-        .reference
-        .iter()
-        .enumerate()
-        .filter_map(|(i, r)| match r {
-            ReferenceSpec::VesselRoll { gain } => Some((i, *gain)),
-            _ => None,
-        })
-        .collect();
-    let mut changes = s.payload_changes.clone();
-    for (i, c) in changes.iter().enumerate() {
-        if !(c.t_s.is_finite() && c.t_s >= 0.0) {
-            return Err(BuildError::new(
-                format!("payload_changes[{i}].t_s"),
-                "must be a non-negative finite time",
-            )
-            .into());
-        }
-        let mut probe = plant.model.clone();
-        probe
-            .set_payload_mass(c.mass_kg)
-            .map_err(|e| BuildError::new(format!("payload_changes[{i}].mass_kg"), e.reason))?;
-    }
-    changes.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
-    let mut ctl = build::controller(&s.controller, &plant, &state.q)?;
-
-    let coordinates: Vec<String> = M::COORDINATES.iter().map(|c| c.name.to_string()).collect();
-    let actuators: Vec<String> = M::ACTUATORS.iter().map(|a| a.name.to_string()).collect();
-    let signal_names = ctl.law().signal_names();
-    let mut columns = vec!["t_s".to_string()];
-    columns.extend(coordinates.iter().cloned());
-    columns.extend(coordinates.iter().map(|c| format!("{c}_dot")));
-    columns.extend(coordinates.iter().map(|c| format!("{c}_ref")));
-    columns.extend(actuators.iter().map(|a| format!("u_{a}")));
-    columns.push("sway_delta1_rad".into());
-    columns.push("sway_delta2_rad".into());
-    columns.extend(signal_names.iter().cloned());
-    let width = columns.len();
-
-    let h = s.step_s;
-    let steps_f = (s.duration_s / h).round();
-    if steps_f > MAX_STEPS as f64 {
-        return Err(BuildError::new(
-            "duration_s",
-            format!(
-                "duration_s / step_s = {steps_f} steps; at most {MAX_STEPS} are kept in memory"
-            ),
-        )
-        .into());
-    }
-    let steps = steps_f as usize;
+    let mut stepper = stepper(s, None)?;
+    let layout = stepper.layout().clone();
+    let width = layout.columns.len();
+    let steps = stepper.total_steps();
     let mut rows = Vec::with_capacity((steps + 1).min(1 << 20) * width);
-    let mut next_change = 0;
-    let mut fault = None;
-    let inputs = actuators.len();
-    let mut u_held = vec![0.0; inputs];
-    let mut r = vec![RefPoint::default(); N];
-    for k in 0..=steps {
-        let t = k as f64 * h;
-        while next_change < changes.len() && changes[next_change].t_s <= t {
-            // Validated above.
-            let _ = plant.model.set_payload_mass(changes[next_change].mass_kg);
-            next_change += 1;
-        }
-        let env = exo.at(t);
-        for (ri, p) in r.iter_mut().zip(refs.iter()) {
-            *ri = p.at(t);
-        }
-        for &(i, gain) in &roll_refs {
-            r[i] = RefPoint {
-                position: gain * env.vessel.pose.roll,
-                velocity: gain * env.vessel.rate.roll,
-                acceleration: gain * env.vessel.acceleration.roll,
-            };
-        }
-        let sp = Setpoint {
-            q: SVector::from_fn(|i, _| r[i].position),
-            qd: SVector::from_fn(|i, _| r[i].velocity),
-            qdd: SVector::from_fn(|i, _| r[i].acceleration),
-        };
-        let m = Measurement {
-            t,
-            q: state.q,
-            qd: state.qd,
-            vessel: env.vessel,
-        };
-        match ctl.output(&m, &sp) {
-            Ok(u) => u_held.copy_from_slice(u),
-            Err(e) => {
-                fault = Some(Fault {
-                    t_s: t,
-                    reason: format!("controller: {e}"),
-                });
-            }
-        }
-        let vessel = plant.effective_vessel(t, &env.vessel).unwrap_or(env.vessel);
-        let sway = plant.ground_sway(&state.q, &vessel);
-        rows.push(t);
-        rows.extend(state.q.iter());
-        rows.extend(state.qd.iter());
-        rows.extend(sp.q.iter());
-        rows.extend(u_held.iter());
-        rows.extend(sway);
-        let sig = ctl.law().signals();
-        for j in 0..signal_names.len() {
-            rows.push(sig.get(j).copied().unwrap_or(f64::NAN));
-        }
-        if fault.is_some() || k == steps {
-            break;
-        }
-        // The first RK4 stage is at t: start from the environment just
-        // computed; the two mid-point stages share one evaluation.
-        let mut cached = (t, env);
-        let mut system = |ts: f64, q: &SVector<f64, N>, qd: &SVector<f64, N>| {
-            if ts != cached.0 {
-                cached = (ts, exo.at(ts));
-            }
-            plant.acceleration(ts, q, qd, &u_held, &cached.1)
-        };
-        if let Err(e) = Rk4.step(&mut system, t, h, &mut state) {
-            fault = Some(Fault {
-                t_s: t,
-                reason: format!("plant: {e}"),
-            });
+    let mut row = vec![0.0; width];
+    loop {
+        let status = stepper.step(&mut row);
+        rows.extend_from_slice(&row);
+        if status != StepStatus::Continue {
             break;
         }
     }
     debug_assert_eq!(rows.len() % width, 0);
     Ok(RunOutput {
         scenario: s.name.clone(),
-        model: M::KIND.to_string(),
-        controller: ctl.law().kind().to_string(),
-        coordinates,
-        actuators,
-        signal_names,
-        columns,
+        model: layout.model,
+        controller: layout.controller,
+        coordinates: layout.coordinates,
+        actuators: layout.actuators,
+        signal_names: layout.signal_names,
+        columns: layout.columns,
         rows,
-        reference_end_s: refs.iter().map(|p| p.duration()).fold(0.0, f64::max),
-        fault,
+        reference_end_s: stepper.reference_end_s(),
+        fault: stepper.fault().cloned(),
         record_every: s.record_every,
         surface_band: s.surface_band,
-        design: ctl.law().design().cloned(),
+        design: stepper.design().cloned(),
     })
+}
+
+/// What one row of a run holds: `t, q…, q_dot…, q_ref…, u…, sway δ1,
+/// δ2, signals…`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Layout {
+    pub model: String,
+    pub controller: String,
+    pub coordinates: Vec<String>,
+    pub actuators: Vec<String>,
+    pub signal_names: Vec<String>,
+    pub columns: Vec<String>,
+}
+
+impl Layout {
+    pub fn width(&self) -> usize {
+        self.columns.len()
+    }
+
+    /// Index of the first coordinate, its rate, its reference, the first
+    /// actuator, the sway pair and the first signal.
+    pub fn offsets(&self) -> LayoutOffsets {
+        let n = self.coordinates.len();
+        let m = self.actuators.len();
+        LayoutOffsets {
+            q: 1,
+            q_dot: 1 + n,
+            q_ref: 1 + 2 * n,
+            u: 1 + 3 * n,
+            sway: 1 + 3 * n + m,
+            signals: 3 + 3 * n + m,
+        }
+    }
+}
+
+/// Column offsets of a [`Layout`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LayoutOffsets {
+    pub q: usize,
+    pub q_dot: usize,
+    pub q_ref: usize,
+    pub u: usize,
+    pub sway: usize,
+    pub signals: usize,
+}
+
+/// What a step ended in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepStatus {
+    /// More steps follow.
+    Continue,
+    /// The row written was the last of the run.
+    Finished,
+    /// The run stopped at the row written; see [`TwinStepper::fault`].
+    Faulted,
+}
+
+/// A live motion feed attached to a run: the vessel's motion comes from
+/// samples pushed while the run steps, not from the scenario's sea.
+#[derive(Debug, Clone)]
+pub struct LiveFeed {
+    /// Samples already received (run time), newest last.
+    pub track: VesselTrack,
+    /// The run faults when it gets further than this past the newest
+    /// sample, s.
+    pub timeout_s: f64,
+}
+
+/// One run, stepped by its owner one physics step at a time: the engine of
+/// `run_scenario` and of the service's twins. Object-safe so a scheduler
+/// can hold runs of every model side by side; nothing on the stepping path
+/// allocates (the controllers that still do are listed in docs/control.md).
+pub trait TwinStepper: Send {
+    fn layout(&self) -> &Layout;
+    /// Writes the row at the current time into `row` (`layout().width()`
+    /// values), then advances one step unless the run ends there.
+    fn step(&mut self, row: &mut [f64]) -> StepStatus;
+    /// Time of the next row, s.
+    fn t(&self) -> f64;
+    /// Steps of the whole run (rows = steps + 1).
+    fn total_steps(&self) -> usize;
+    fn step_s(&self) -> f64;
+    fn fault(&self) -> Option<&Fault>;
+    fn design(&self) -> Option<&DesignReport>;
+    /// When the last reference comes to rest, s.
+    fn reference_end_s(&self) -> f64;
+    /// Where each reference starts and ends (for step metrics).
+    fn reference_span(&self, coordinate: usize) -> (f64, f64);
+    /// Adds a motion sample of the live feed (an error without one).
+    fn push_motion(&mut self, sample: TrackSample) -> Result<(), PushError>;
+    /// Stops the run at the current time with a fault (a feed gone stale, a
+    /// cancellation the owner wants recorded as a fault).
+    fn fail(&mut self, reason: String);
+}
+
+/// Why a motion sample was not taken.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
+pub enum PushError {
+    #[error("this run has no live feed")]
+    NoLiveFeed,
+    #[error(transparent)]
+    Rejected(#[from] TrackReject),
+}
+
+/// Builds the stepper of a scenario; with `live`, the vessel moves as the
+/// feed says instead of the scenario's sea.
+pub fn stepper(s: &Scenario, live: Option<LiveFeed>) -> Result<Box<dyn TwinStepper>, RunError> {
+    let plant = s
+        .model
+        .build()
+        .map_err(|e| BuildError::new(format!("model.{}", e.field), e.reason))?;
+    Ok(match plant {
+        AnyPlant::LabGantry2d(p) => Box::new(Stepper::new(s, p, live)?),
+        AnyPlant::LabGantry3d(p) => Box::new(Stepper::new(s, p, live)?),
+        AnyPlant::Gantry2d(p) => Box::new(Stepper::new(s, p, live)?),
+        AnyPlant::Gantry3d(p) => Box::new(Stepper::new(s, p, live)?),
+        AnyPlant::Boom2d(p) => Box::new(Stepper::new(s, p, live)?),
+        AnyPlant::Boom3d(p) => Box::new(Stepper::new(s, p, live)?),
+    })
+}
+
+struct Stepper<M: CraneModel<N>, const N: usize> {
+    plant: Plant<M, N>,
+    state: State<N>,
+    ctl: Sampled<N>,
+    refs: Vec<BoxedProfile>,
+    exo: Exogenous<N>,
+    live: Option<LiveFeed>,
+    roll_refs: Vec<(usize, f64)>,
+    changes: Vec<PayloadChange>,
+    next_change: usize,
+    layout: Layout,
+    h: f64,
+    k: usize,
+    steps: usize,
+    u_held: Vec<f64>,
+    r: Vec<RefPoint>,
+    fault: Option<Fault>,
+    ended: bool,
+    reference_end_s: f64,
+}
+
+impl<M: CraneModel<N>, const N: usize> Stepper<M, N>
+where
+    Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,
+{
+    fn new(s: &Scenario, plant: Plant<M, N>, live: Option<LiveFeed>) -> Result<Self, RunError> {
+        build::positive("duration_s", s.duration_s)?;
+        build::positive("step_s", s.step_s)?;
+        if s.record_every == 0 {
+            return Err(BuildError::new("record_every", "must be at least 1").into());
+        }
+        if s.initial.q.len() != N {
+            return Err(BuildError::new(
+                "initial.q",
+                format!("expected {N} values, got {}", s.initial.q.len()),
+            )
+            .into());
+        }
+        let qd0 = s.initial.q_dot.clone().unwrap_or_else(|| vec![0.0; N]);
+        if qd0.len() != N {
+            return Err(BuildError::new(
+                "initial.q_dot",
+                format!("expected {N} values, got {}", qd0.len()),
+            )
+            .into());
+        }
+        let state = State::<N> {
+            q: SVector::from_fn(|i, _| s.initial.q[i]),
+            qd: SVector::from_fn(|i, _| qd0[i]),
+        };
+        plant
+            .check_state(0.0, &state.q, &state.qd)
+            .map_err(|e| BuildError::new("initial", e.to_string()))?;
+        if s.reference.len() != N {
+            return Err(BuildError::new(
+                "reference",
+                format!(
+                    "expected {N} references (one per coordinate), got {}",
+                    s.reference.len()
+                ),
+            )
+            .into());
+        }
+        let refs = s
+            .reference
+            .iter()
+            .enumerate()
+            .map(|(i, r)| build::reference(i, r))
+            .collect::<Result<Vec<_>, _>>()?;
+        let exo = build::exogenous::<N>(s)?;
+        if let Some(feed) = &live {
+            build::positive("feed.timeout_s", feed.timeout_s)?;
+        }
+        let roll_refs: Vec<(usize, f64)> = s
+            .reference
+            .iter()
+            .enumerate()
+            .filter_map(|(i, r)| match r {
+                ReferenceSpec::VesselRoll { gain } => Some((i, *gain)),
+                _ => None,
+            })
+            .collect();
+        let mut changes = s.payload_changes.clone();
+        for (i, c) in changes.iter().enumerate() {
+            if !(c.t_s.is_finite() && c.t_s >= 0.0) {
+                return Err(BuildError::new(
+                    format!("payload_changes[{i}].t_s"),
+                    "must be a non-negative finite time",
+                )
+                .into());
+            }
+            let mut probe = plant.model.clone();
+            probe
+                .set_payload_mass(c.mass_kg)
+                .map_err(|e| BuildError::new(format!("payload_changes[{i}].mass_kg"), e.reason))?;
+        }
+        changes.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+        let ctl = build::controller(&s.controller, &plant, &state.q)?;
+
+        let coordinates: Vec<String> = M::COORDINATES.iter().map(|c| c.name.to_string()).collect();
+        let actuators: Vec<String> = M::ACTUATORS.iter().map(|a| a.name.to_string()).collect();
+        let signal_names = ctl.law().signal_names();
+        let mut columns = vec!["t_s".to_string()];
+        columns.extend(coordinates.iter().cloned());
+        columns.extend(coordinates.iter().map(|c| format!("{c}_dot")));
+        columns.extend(coordinates.iter().map(|c| format!("{c}_ref")));
+        columns.extend(actuators.iter().map(|a| format!("u_{a}")));
+        columns.push("sway_delta1_rad".into());
+        columns.push("sway_delta2_rad".into());
+        columns.extend(signal_names.iter().cloned());
+
+        let h = s.step_s;
+        let steps_f = (s.duration_s / h).round();
+        if steps_f > MAX_STEPS as f64 {
+            return Err(BuildError::new(
+                "duration_s",
+                format!("duration_s / step_s = {steps_f} steps; at most {MAX_STEPS} are allowed"),
+            )
+            .into());
+        }
+        let inputs = actuators.len();
+        let reference_end_s = refs.iter().map(|p| p.duration()).fold(0.0, f64::max);
+        Ok(Self {
+            layout: Layout {
+                model: M::KIND.to_string(),
+                controller: ctl.law().kind().to_string(),
+                coordinates,
+                actuators,
+                signal_names,
+                columns,
+            },
+            plant,
+            state,
+            ctl,
+            refs,
+            exo,
+            live,
+            roll_refs,
+            changes,
+            next_change: 0,
+            h,
+            k: 0,
+            steps: steps_f as usize,
+            u_held: vec![0.0; inputs],
+            r: vec![RefPoint::default(); N],
+            fault: None,
+            ended: false,
+            reference_end_s,
+        })
+    }
+
+    fn environment(exo: &Exogenous<N>, live: &Option<LiveFeed>, t: f64) -> Environment<N> {
+        let mut env = exo.at(t);
+        if let Some(feed) = live {
+            env.vessel = feed.track.state_at(t);
+        }
+        env
+    }
+}
+
+impl<M: CraneModel<N>, const N: usize> TwinStepper for Stepper<M, N>
+where
+    Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,
+{
+    fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    fn step(&mut self, row: &mut [f64]) -> StepStatus {
+        let t = self.k as f64 * self.h;
+        if self.ended {
+            // Past the end: repeat nothing, say why it ended.
+            return if self.fault.is_some() {
+                StepStatus::Faulted
+            } else {
+                StepStatus::Finished
+            };
+        }
+        while self.next_change < self.changes.len() && self.changes[self.next_change].t_s <= t {
+            // Validated in `new`.
+            let _ = self
+                .plant
+                .model
+                .set_payload_mass(self.changes[self.next_change].mass_kg);
+            self.next_change += 1;
+        }
+        if let Some(feed) = &self.live {
+            let newest = feed.track.newest_t().unwrap_or(f64::NEG_INFINITY);
+            if t - newest > feed.timeout_s && self.fault.is_none() {
+                self.fault = Some(Fault {
+                    t_s: t,
+                    reason: if newest.is_finite() {
+                        format!(
+                            "feed: stale, no motion sample for {:.3} s (timeout {} s)",
+                            t - newest,
+                            feed.timeout_s
+                        )
+                    } else {
+                        "feed: no motion sample received".to_string()
+                    },
+                });
+            }
+        }
+        let env = Self::environment(&self.exo, &self.live, t);
+        for (ri, p) in self.r.iter_mut().zip(self.refs.iter()) {
+            *ri = p.at(t);
+        }
+        for &(i, gain) in &self.roll_refs {
+            self.r[i] = RefPoint {
+                position: gain * env.vessel.pose.roll,
+                velocity: gain * env.vessel.rate.roll,
+                acceleration: gain * env.vessel.acceleration.roll,
+            };
+        }
+        let sp = Setpoint {
+            q: SVector::from_fn(|i, _| self.r[i].position),
+            qd: SVector::from_fn(|i, _| self.r[i].velocity),
+            qdd: SVector::from_fn(|i, _| self.r[i].acceleration),
+        };
+        let m = Measurement {
+            t,
+            q: self.state.q,
+            qd: self.state.qd,
+            vessel: env.vessel,
+        };
+        if self.fault.is_none() {
+            match self.ctl.output(&m, &sp) {
+                Ok(u) => self.u_held.copy_from_slice(u),
+                Err(e) => {
+                    self.fault = Some(Fault {
+                        t_s: t,
+                        reason: format!("controller: {e}"),
+                    });
+                }
+            }
+        }
+        let vessel = self
+            .plant
+            .effective_vessel(t, &env.vessel)
+            .unwrap_or(env.vessel);
+        let sway = self.plant.ground_sway(&self.state.q, &vessel);
+        let o = self.layout.offsets();
+        row[0] = t;
+        for i in 0..N {
+            row[o.q + i] = self.state.q[i];
+            row[o.q_dot + i] = self.state.qd[i];
+            row[o.q_ref + i] = sp.q[i];
+        }
+        row[o.u..o.u + self.u_held.len()].copy_from_slice(&self.u_held);
+        row[o.sway] = sway[0];
+        row[o.sway + 1] = sway[1];
+        let sig = self.ctl.law().signals();
+        for j in 0..self.layout.signal_names.len() {
+            row[o.signals + j] = sig.get(j).copied().unwrap_or(f64::NAN);
+        }
+        if self.fault.is_some() {
+            self.ended = true;
+            return StepStatus::Faulted;
+        }
+        if self.k == self.steps {
+            self.ended = true;
+            return StepStatus::Finished;
+        }
+        // The first RK4 stage is at t: start from the environment just
+        // computed; the two mid-point stages share one evaluation.
+        let (exo, live, plant, u_held) = (&self.exo, &self.live, &self.plant, &self.u_held);
+        let mut cached = (t, env);
+        let mut system = |ts: f64, q: &SVector<f64, N>, qd: &SVector<f64, N>| {
+            if ts != cached.0 {
+                cached = (ts, Self::environment(exo, live, ts));
+            }
+            plant.acceleration(ts, q, qd, u_held, &cached.1)
+        };
+        if let Err(e) = Rk4.step(&mut system, t, self.h, &mut self.state) {
+            self.fault = Some(Fault {
+                t_s: t,
+                reason: format!("plant: {e}"),
+            });
+            self.ended = true;
+            return StepStatus::Faulted;
+        }
+        self.k += 1;
+        StepStatus::Continue
+    }
+
+    fn t(&self) -> f64 {
+        self.k as f64 * self.h
+    }
+
+    fn total_steps(&self) -> usize {
+        self.steps
+    }
+
+    fn step_s(&self) -> f64 {
+        self.h
+    }
+
+    fn fault(&self) -> Option<&Fault> {
+        self.fault.as_ref()
+    }
+
+    fn design(&self) -> Option<&DesignReport> {
+        self.ctl.law().design()
+    }
+
+    fn reference_end_s(&self) -> f64 {
+        self.reference_end_s
+    }
+
+    fn reference_span(&self, coordinate: usize) -> (f64, f64) {
+        match self.refs.get(coordinate) {
+            Some(p) => (p.at(0.0).position, p.at(p.duration()).position),
+            None => (0.0, 0.0),
+        }
+    }
+
+    fn push_motion(&mut self, sample: TrackSample) -> Result<(), PushError> {
+        match &mut self.live {
+            Some(feed) => Ok(feed.track.push(sample)?),
+            None => Err(PushError::NoLiveFeed),
+        }
+    }
+
+    fn fail(&mut self, reason: String) {
+        if self.fault.is_none() {
+            self.fault = Some(Fault {
+                t_s: self.t(),
+                reason,
+            });
+        }
+    }
 }

@@ -72,6 +72,11 @@ pub enum SeaSpec {
     Still,
     /// Sinusoids per degree of freedom (the thesis's seas).
     Regular { waves: RegularWaves },
+    /// A recorded motion, replayed: rows `[t_s, heave_m, roll_rad,
+    /// pitch_rad, yaw_rad]` in time order, rates estimated (see
+    /// [`crate::track`]). Before the first row the vessel holds it; after
+    /// the last it is extrapolated, so a run should not outlast its record.
+    Replay { samples: Vec<[f64; 5]> },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -5,3 +5,4 @@
 pub mod bus;
 pub mod feed;
 pub mod model;
+pub mod rest;

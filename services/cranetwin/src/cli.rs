@@ -24,6 +24,12 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Run the twin service: REST on 127.0.0.1:8080, Zenoh peer on
+    /// tcp/127.0.0.1:7447, SQLite in ./cranetwin.db (see README).
+    Serve(crate::serve::config::ServeArgs),
+    /// Print the service's OpenAPI 3.1 document (checked in at
+    /// api/openapi.json).
+    Openapi,
     /// Inspect a crane model's equations of motion.
     #[command(subcommand)]
     Model(ModelCommand),
@@ -126,6 +132,13 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     let stdout = io::stdout();
     let mut out = stdout.lock();
     match cli.command {
+        Command::Serve(args) => {
+            drop(out);
+            crate::serve::serve(&args)?;
+        }
+        Command::Openapi => {
+            write!(out, "{}", crate::serve::routes::openapi_json())?;
+        }
         Command::Model(ModelCommand::Eval { input }) => {
             let text = read_input(input)?;
             let (doc, failures) = model_cmd::eval(&text)?;

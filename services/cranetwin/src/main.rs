@@ -9,7 +9,9 @@ mod bench;
 mod cli;
 mod model_cmd;
 mod reproduce;
+mod serve;
 mod simulate;
+mod store;
 
 use clap::Parser;
 

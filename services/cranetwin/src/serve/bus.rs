@@ -1,0 +1,178 @@
+//! The Zenoh side of the service: telemetry and run events out (one task
+//! owns the publishers), live motion feeds in (a subscriber per twin bound
+//! to a feed), and a queryable per twin answering its status. Key layout:
+//! `cranetwin_api::bus` and docs/api.md.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::sync::{Arc, Mutex};
+
+use cranetwin_api::bus;
+use cranetwin_api::feed::MotionSample;
+use cranetwin_api::rest::MotionSource;
+use tokio::sync::mpsc;
+use zenoh::pubsub::{Publisher, Subscriber};
+use zenoh::query::Queryable;
+use zenoh::{Session, Wait};
+
+use super::registry::TwinEntry;
+
+/// A message for the publisher task.
+#[derive(Debug)]
+pub enum BusMsg {
+    Put { key: Arc<str>, payload: Arc<str> },
+}
+
+/// Sends to the publisher task; never blocks (called from the workers).
+#[derive(Clone, Debug)]
+pub struct BusHandle {
+    tx: mpsc::UnboundedSender<BusMsg>,
+}
+
+impl BusHandle {
+    pub fn send(&self, msg: BusMsg) {
+        // Closed only at shutdown, when telemetry no longer matters.
+        let _ = self.tx.send(msg);
+    }
+}
+
+/// What a twin has declared on the bus; dropping it undeclares.
+struct Declared {
+    _status: Queryable<()>,
+    _feed: Option<Subscriber<()>>,
+}
+
+pub struct Bus {
+    session: Session,
+    declared: Mutex<HashMap<String, Declared>>,
+}
+
+/// The session configuration: a file (`--zenoh-config`, `ZENOH_CONFIG`)
+/// or the embedded default (peer on `tcp/127.0.0.1:7447`, no scouting).
+pub fn config(path: Option<&Path>) -> Result<zenoh::Config, String> {
+    match path {
+        Some(p) => zenoh::Config::from_file(p).map_err(|e| format!("{}: {e}", p.display())),
+        None => {
+            let json = bus::peer_config(&[bus::DEFAULT_LISTEN.to_string()], &[]).to_string();
+            zenoh::Config::from_json5(&json).map_err(|e| e.to_string())
+        }
+    }
+}
+
+impl Bus {
+    pub async fn open(config: zenoh::Config) -> Result<(Arc<Bus>, BusHandle), String> {
+        let session = zenoh::open(config)
+            .await
+            .map_err(|e| format!("zenoh: {e}"))?;
+        let (tx, rx) = mpsc::unbounded_channel();
+        tokio::spawn(publisher_task(session.clone(), rx));
+        Ok((
+            Arc::new(Bus {
+                session,
+                declared: Mutex::new(HashMap::new()),
+            }),
+            BusHandle { tx },
+        ))
+    }
+
+    pub fn session(&self) -> &Session {
+        &self.session
+    }
+
+    /// Declares a twin's queryable and, for a Zenoh feed, its subscriber
+    /// (replacing what it had).
+    pub fn attach(&self, twin: &Arc<TwinEntry>) -> Result<(), String> {
+        let (motion, status_key) = {
+            let i = twin.lock();
+            (
+                i.spec.motion.clone(),
+                bus::status_key(&twin.vessel, &twin.id),
+            )
+        };
+        let answering = twin.clone();
+        let status = self
+            .session
+            .declare_queryable(status_key)
+            .callback(move |query| {
+                let doc = serde_json::to_vec(&answering.document()).unwrap_or_default();
+                let _ = query.reply(query.key_expr().clone(), doc).wait();
+            })
+            .wait()
+            .map_err(|e| format!("zenoh queryable: {e}"))?;
+        let feed = match &motion {
+            MotionSource::Zenoh { key, .. } => {
+                let key = key
+                    .clone()
+                    .unwrap_or_else(|| bus::default_feed_key(&twin.vessel));
+                let feeding = twin.clone();
+                Some(
+                    self.session
+                        .declare_subscriber(key)
+                        .callback(move |sample| {
+                            let bytes = sample.payload().to_bytes();
+                            let _ = feeding.accept_sample(MotionSample::from_json(&bytes));
+                        })
+                        .wait()
+                        .map_err(|e| format!("zenoh subscriber: {e}"))?,
+                )
+            }
+            _ => None,
+        };
+        self.declared
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .insert(
+                twin.id.clone(),
+                Declared {
+                    _status: status,
+                    _feed: feed,
+                },
+            );
+        Ok(())
+    }
+
+    /// Undeclares a twin's queryable and subscriber.
+    pub fn detach(&self, twin_id: &str) {
+        self.declared
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .remove(twin_id);
+    }
+
+    pub async fn close(&self) {
+        self.declared
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .clear();
+        let _ = self.session.close().await;
+    }
+}
+
+/// Publishes what the workers send, one publisher per key, declared once.
+async fn publisher_task(session: Session, mut rx: mpsc::UnboundedReceiver<BusMsg>) {
+    let mut publishers: HashMap<Arc<str>, Publisher<'static>> = HashMap::new();
+    while let Some(msg) = rx.recv().await {
+        match msg {
+            BusMsg::Put { key, payload } => {
+                if !publishers.contains_key(&key) {
+                    match session.declare_publisher(key.to_string()).await {
+                        Ok(p) => {
+                            publishers.insert(key.clone(), p);
+                        }
+                        Err(e) => {
+                            eprintln!("cranetwin: zenoh publisher {key}: {e}");
+                            continue;
+                        }
+                    }
+                }
+                if let Some(p) = publishers.get(&key) {
+                    let _ = p.put(payload.as_bytes().to_vec()).await;
+                }
+                // Keys of deleted twins: keep the map bounded.
+                if publishers.len() > 20_000 {
+                    publishers.clear();
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,176 @@
+//! The service's configuration: embedded defaults, then a TOML file
+//! (`--config PATH` or `CRANETWIN_CONFIG`), then the environment
+//! (`CRANETWIN_LISTEN`, `CRANETWIN_DB`, `ZENOH_CONFIG`, `CRANETWIN_TOKEN`,
+//! `CRANETWIN_WORKERS`), then the command line; each overrides the one
+//! before.
+
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+/// `cranetwin serve` flags.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct ServeArgs {
+    /// A TOML file with any of: listen, db, zenoh_config, token, workers,
+    /// max_body_bytes.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// HTTP address [default: 127.0.0.1:8080].
+    #[arg(long)]
+    pub listen: Option<String>,
+    /// SQLite file, created if missing [default: ./cranetwin.db].
+    #[arg(long)]
+    pub db: Option<PathBuf>,
+    /// A Zenoh configuration file (JSON5) instead of the embedded default
+    /// (peer on tcp/127.0.0.1:7447, no multicast scouting).
+    #[arg(long)]
+    pub zenoh_config: Option<PathBuf>,
+    /// Worker threads stepping the twins [default: one per core].
+    #[arg(long)]
+    pub workers: Option<usize>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileConfig {
+    listen: Option<String>,
+    db: Option<PathBuf>,
+    zenoh_config: Option<PathBuf>,
+    token: Option<String>,
+    workers: Option<usize>,
+    max_body_bytes: Option<usize>,
+}
+
+/// The resolved configuration.
+#[derive(Debug, Clone)]
+pub struct ServeConfig {
+    pub listen: SocketAddr,
+    pub db: PathBuf,
+    pub zenoh_config: Option<PathBuf>,
+    /// Bearer token for mutating requests; required beyond loopback.
+    pub token: Option<String>,
+    pub workers: usize,
+    pub max_body_bytes: usize,
+}
+
+pub const DEFAULT_LISTEN: &str = "127.0.0.1:8080";
+pub const DEFAULT_DB: &str = "cranetwin.db";
+/// Large enough for an hour of replayed motion at 10 Hz.
+pub const DEFAULT_MAX_BODY: usize = 8 * 1024 * 1024;
+
+fn env(name: &str) -> Option<String> {
+    std::env::var(name).ok().filter(|v| !v.is_empty())
+}
+
+impl ServeConfig {
+    pub fn resolve(args: &ServeArgs) -> Result<ServeConfig, String> {
+        let file_path = args
+            .config
+            .clone()
+            .or_else(|| env("CRANETWIN_CONFIG").map(PathBuf::from));
+        let file = match &file_path {
+            Some(p) => read_file(p)?,
+            None => FileConfig::default(),
+        };
+        let listen = args
+            .listen
+            .clone()
+            .or_else(|| env("CRANETWIN_LISTEN"))
+            .or(file.listen)
+            .unwrap_or_else(|| DEFAULT_LISTEN.to_string());
+        let listen: SocketAddr = listen
+            .parse()
+            .map_err(|e| format!("listen address {listen:?}: {e}"))?;
+        let db = args
+            .db
+            .clone()
+            .or_else(|| env("CRANETWIN_DB").map(PathBuf::from))
+            .or(file.db)
+            .unwrap_or_else(|| PathBuf::from(DEFAULT_DB));
+        let zenoh_config = args
+            .zenoh_config
+            .clone()
+            .or_else(|| env("ZENOH_CONFIG").map(PathBuf::from))
+            .or(file.zenoh_config);
+        let token = env("CRANETWIN_TOKEN").or(file.token);
+        let workers = args
+            .workers
+            .or_else(|| env("CRANETWIN_WORKERS").and_then(|w| w.parse().ok()))
+            .or(file.workers)
+            .unwrap_or_else(|| {
+                std::thread::available_parallelism()
+                    .map(|n| n.get())
+                    .unwrap_or(1)
+            });
+        if workers == 0 || workers > 256 {
+            return Err(format!("workers must be 1 to 256, got {workers}"));
+        }
+        if !listen.ip().is_loopback() && token.is_none() {
+            return Err(format!(
+                "listening on {listen} (beyond loopback) needs a bearer token: set CRANETWIN_TOKEN or `token` in the config file"
+            ));
+        }
+        if let Some(t) = &token {
+            if t.len() < 16 {
+                return Err("the bearer token must have at least 16 characters".into());
+            }
+        }
+        Ok(ServeConfig {
+            listen,
+            db,
+            zenoh_config,
+            token,
+            workers,
+            max_body_bytes: file.max_body_bytes.unwrap_or(DEFAULT_MAX_BODY),
+        })
+    }
+}
+
+fn read_file(p: &Path) -> Result<FileConfig, String> {
+    let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+    toml::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_loopback_and_a_local_file() {
+        let c = ServeConfig::resolve(&ServeArgs::default()).unwrap();
+        assert_eq!(c.listen.to_string(), DEFAULT_LISTEN);
+        assert_eq!(c.db, PathBuf::from(DEFAULT_DB));
+        assert!(c.workers >= 1);
+    }
+
+    #[test]
+    fn beyond_loopback_needs_a_token_and_files_are_strict() {
+        let args = ServeArgs {
+            listen: Some("0.0.0.0:8080".into()),
+            ..Default::default()
+        };
+        if std::env::var("CRANETWIN_TOKEN").is_err() {
+            let e = ServeConfig::resolve(&args).unwrap_err();
+            assert!(e.contains("token"), "{e}");
+        }
+        let dir = std::env::temp_dir().join(format!("cranetwin-config-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("bad.toml");
+        std::fs::write(&f, "listen = \"127.0.0.1:9\"\nport = 3\n").unwrap();
+        let e = ServeConfig::resolve(&ServeArgs {
+            config: Some(f.clone()),
+            ..Default::default()
+        })
+        .unwrap_err();
+        assert!(e.contains("port"), "{e}");
+        std::fs::write(&f, "listen = \"127.0.0.1:9\"\nworkers = 3\n").unwrap();
+        let c = ServeConfig::resolve(&ServeArgs {
+            config: Some(f),
+            ..Default::default()
+        })
+        .unwrap();
+        assert_eq!(c.listen.port(), 9);
+        assert_eq!(c.workers, 3);
+    }
+}

@@ -1,0 +1,276 @@
+//! `cranetwin serve`: many crane twins over REST and Zenoh, every run kept
+//! in SQLite. Start-up: configuration, store (migrations; runs left
+//! running by a crash are marked interrupted), Zenoh session, twins loaded
+//! and declared on the bus, workers, HTTP. Shutdown (SIGINT/SIGTERM):
+//! stop taking requests, stop the runs (status `stopped`, samples
+//! flushed), flush the store, close the bus.
+
+pub mod bus;
+pub mod config;
+pub mod error;
+pub mod plan;
+pub mod registry;
+pub mod routes;
+pub mod scheduler;
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use cranetwin_api::bus as keys;
+use cranetwin_api::rest::TwinState;
+use cranetwin_dynamics::model::CoordinateKind;
+use serde_json::json;
+use tokio::sync::mpsc;
+
+use self::bus::{Bus, BusHandle, BusMsg};
+use self::config::{ServeArgs, ServeConfig};
+use self::registry::{LiveMessage, Registry, StoredTwin, TwinEntry};
+use self::scheduler::{RunEnded, Scheduler, SchedulerStats, Sinks};
+use crate::store::{self, Store, TwinFilter, WriterHandle};
+
+/// What every request handler sees.
+pub struct AppState {
+    pub config: ServeConfig,
+    pub registry: Arc<Registry>,
+    pub store: Store,
+    pub writer: WriterHandle,
+    pub scheduler: Scheduler,
+    pub bus: Arc<Bus>,
+    pub bus_handle: BusHandle,
+    pub started: Instant,
+    pub stopping: AtomicBool,
+}
+
+fn api_state(s: store::TwinState) -> TwinState {
+    match s {
+        store::TwinState::Idle => TwinState::Idle,
+        store::TwinState::Running => TwinState::Running,
+        store::TwinState::Faulted => TwinState::Faulted,
+    }
+}
+
+pub fn store_state(s: TwinState) -> store::TwinState {
+    match s {
+        TwinState::Idle => store::TwinState::Idle,
+        TwinState::Running => store::TwinState::Running,
+        TwinState::Faulted => store::TwinState::Faulted,
+    }
+}
+
+/// Runs the service until SIGINT or SIGTERM.
+pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
+    let config = ServeConfig::resolve(args).map_err(anyhow::Error::msg)?;
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()?;
+    runtime.block_on(run(config))
+}
+
+async fn run(config: ServeConfig) -> anyhow::Result<()> {
+    let store = Store::open(&config.db)
+        .await
+        .map_err(|e| anyhow::anyhow!("{}: {e}", config.db.display()))?;
+    let interrupted = store.mark_interrupted().await?;
+    if !interrupted.is_empty() {
+        eprintln!(
+            "cranetwin: {} run(s) were interrupted by the last shutdown: {}",
+            interrupted.len(),
+            interrupted.join(", ")
+        );
+    }
+    let zenoh_config = bus::config(config.zenoh_config.as_deref()).map_err(anyhow::Error::msg)?;
+    let (bus, bus_handle) = Bus::open(zenoh_config).await.map_err(anyhow::Error::msg)?;
+    let writer = store::Writer::spawn(store.clone());
+    let registry = Arc::new(Registry::default());
+    load_twins(&store, &registry, &bus).await?;
+
+    let (ended_tx, ended_rx) = mpsc::unbounded_channel();
+    let sinks = Sinks {
+        writer: writer.clone(),
+        bus: bus_handle.clone(),
+        ended: ended_tx,
+        stats: Arc::new(SchedulerStats::default()),
+    };
+    let scheduler = Scheduler::start(config.workers, sinks, registry.clone());
+    let listener = tokio::net::TcpListener::bind(config.listen)
+        .await
+        .map_err(|e| anyhow::anyhow!("listen on {}: {e}", config.listen))?;
+    let local = listener.local_addr()?;
+    let state = Arc::new(AppState {
+        config,
+        registry,
+        store: store.clone(),
+        writer: writer.clone(),
+        scheduler,
+        bus: bus.clone(),
+        bus_handle,
+        started: Instant::now(),
+        stopping: AtomicBool::new(false),
+    });
+    let lifecycle = tokio::spawn(lifecycle(state.clone(), ended_rx));
+    // The line tests and scripts wait for.
+    eprintln!(
+        "cranetwin: listening on http://{local} (database {}, {} workers)",
+        state.config.db.display(),
+        state.config.workers
+    );
+    let app = routes::router(state.clone());
+    let shutdown_state = state.clone();
+    axum::serve(listener, app)
+        .with_graceful_shutdown(async move {
+            shutdown_signal().await;
+            shutdown_state.stopping.store(true, Ordering::Release);
+            eprintln!("cranetwin: shutting down");
+        })
+        .await?;
+    // Stop the runs; their last samples and `stopped` go to the writer.
+    let st = state.clone();
+    tokio::task::spawn_blocking(move || st.scheduler.shutdown()).await?;
+    // The workers are gone, and with them the senders of run endings: the
+    // lifecycle task persists the last ones and ends.
+    let _ = tokio::time::timeout(std::time::Duration::from_secs(5), lifecycle).await;
+    writer.shutdown().await?;
+    bus.close().await;
+    store.close().await;
+    eprintln!("cranetwin: stopped");
+    Ok(())
+}
+
+async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    let term = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    tokio::select! {
+        _ = ctrl_c => {},
+        _ = term => {},
+    }
+}
+
+/// Twins from the store into the registry and onto the bus. A twin that
+/// was running when the service died is idle again (its run is marked
+/// interrupted).
+async fn load_twins(store: &Store, registry: &Registry, bus: &Bus) -> anyhow::Result<()> {
+    let mut offset = 0;
+    loop {
+        let (page, total) = store
+            .list_twins(&TwinFilter {
+                limit: 1000,
+                offset,
+                ..Default::default()
+            })
+            .await?;
+        for rec in &page {
+            let stored: StoredTwin = match serde_json::from_str(&rec.spec_json) {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!(
+                        "cranetwin: twin {} has an unreadable configuration, skipped: {e}",
+                        rec.id
+                    );
+                    continue;
+                }
+            };
+            let (state, fault) = match rec.state {
+                store::TwinState::Running => (TwinState::Idle, None),
+                s => (api_state(s), rec.fault_reason.clone()),
+            };
+            if rec.state == store::TwinState::Running {
+                store
+                    .set_twin_state(&rec.id, store::TwinState::Idle, None)
+                    .await?;
+            }
+            let entry = Arc::new(TwinEntry::new(
+                rec.id.clone(),
+                stored,
+                state,
+                fault,
+                rec.created_at_ms,
+                rec.updated_at_ms,
+            ));
+            bus.attach(&entry).map_err(anyhow::Error::msg)?;
+            registry.insert_twin(entry);
+        }
+        offset += page.len() as u64;
+        if page.is_empty() || offset >= total {
+            break;
+        }
+    }
+    Ok(())
+}
+
+/// Persists what the workers report at the end of each run and announces
+/// it (Zenoh events key, SSE).
+async fn lifecycle(state: Arc<AppState>, mut ended: mpsc::UnboundedReceiver<RunEnded>) {
+    while let Some(e) = ended.recv().await {
+        let event = json!({
+            "version": 1,
+            "event": match e.status {
+                store::RunStatus::Finished => "finished",
+                store::RunStatus::Faulted => "faulted",
+                store::RunStatus::Cancelled => "cancelled",
+                _ => "stopped",
+            },
+            "run_id": e.run.id,
+            "twin_id": e.run.twin_id,
+            "simulated_s": e.simulated_s,
+            "fault_reason": e.fault,
+        })
+        .to_string();
+        let Some(twin) = e.twin else { continue };
+        let (spec_json, twin_state, fault) = {
+            let mut i = twin.lock();
+            // An idle twin's payload hangs at rest.
+            if e.final_q.is_some() {
+                if let Ok(plant) = i.spec.model.build() {
+                    let kinds: Vec<CoordinateKind> =
+                        plant.coordinates().iter().map(|c| c.kind).collect();
+                    for (q, k) in i.current_q.iter_mut().zip(kinds) {
+                        if k == CoordinateKind::SwingAngle {
+                            *q = 0.0;
+                        }
+                    }
+                }
+            }
+            let stored = StoredTwin {
+                spec: i.spec.clone(),
+                current_q: i.current_q.clone(),
+            };
+            (
+                serde_json::to_string(&stored).unwrap_or_default(),
+                i.state,
+                i.fault_reason.clone(),
+            )
+        };
+        let update = store::TwinUpdate {
+            spec_json: Some(spec_json),
+            state: Some(store_state(twin_state)),
+            fault_reason: fault,
+            ..Default::default()
+        };
+        if let Err(err) = state.store.update_twin(&twin.id, &update).await {
+            eprintln!(
+                "cranetwin: twin {}: could not store the end of run {}: {err}",
+                twin.id, e.run.id
+            );
+        }
+        let payload: Arc<str> = Arc::from(event.as_str());
+        state.bus_handle.send(BusMsg::Put {
+            key: Arc::from(keys::events_key(&twin.vessel, &twin.id).as_str()),
+            payload: payload.clone(),
+        });
+        let _ = twin.live.send(LiveMessage {
+            event: "run",
+            json: payload,
+        });
+    }
+}

@@ -1,0 +1,332 @@
+//! The twins and runs this node hosts, in memory. The store is the record;
+//! this is the live view (state, current run, feed counters, live
+//! streams). Locks here are held for a few field copies, never across an
+//! `.await` and never by the stepping loop per step (a worker takes a
+//! run's locks once per tick).
+
+use std::collections::{BTreeMap, HashMap, VecDeque};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, RwLock};
+
+use cranetwin_api::bus;
+use cranetwin_api::feed::{MotionSample, RejectReason};
+use cranetwin_api::rest::{
+    FeedCounters, MotionSource, Pace, Twin, TwinCreate, TwinKeys, TwinState,
+};
+use serde::{Deserialize, Serialize};
+use tokio::sync::broadcast;
+
+use crate::store::rfc3339_utc;
+
+/// What the store keeps of a twin in `spec_json`: its configuration and
+/// where the crane stands.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct StoredTwin {
+    pub spec: TwinCreate,
+    pub current_q: Vec<f64>,
+}
+
+/// Samples of a live feed kept while no run is active, so that a run starts
+/// on the recent motion (and a stale feed refuses the start).
+const RECENT_SAMPLES: usize = 64;
+
+/// A twin's mutable part.
+#[derive(Debug)]
+pub struct TwinInner {
+    pub spec: TwinCreate,
+    pub current_q: Vec<f64>,
+    pub state: TwinState,
+    pub fault_reason: Option<String>,
+    pub current_run: Option<Arc<ActiveRun>>,
+    pub created_at_ms: i64,
+    pub updated_at_ms: i64,
+    pub feed: FeedCounters,
+    /// Newest accepted sender time, s (order and duplicate checks).
+    pub feed_newest_s: Option<f64>,
+    pub recent: VecDeque<MotionSample>,
+}
+
+/// One twin.
+#[derive(Debug)]
+pub struct TwinEntry {
+    pub id: String,
+    pub vessel: String,
+    pub inner: Mutex<TwinInner>,
+    /// Telemetry and run events for SSE clients (JSON text).
+    pub live: broadcast::Sender<LiveMessage>,
+}
+
+/// A message of a twin's live stream.
+#[derive(Debug, Clone)]
+pub struct LiveMessage {
+    /// SSE event name: `state` or `run`.
+    pub event: &'static str,
+    pub json: Arc<str>,
+}
+
+impl TwinEntry {
+    pub fn new(
+        id: String,
+        stored: StoredTwin,
+        state: TwinState,
+        fault: Option<String>,
+        created_at_ms: i64,
+        updated_at_ms: i64,
+    ) -> Self {
+        let (live, _) = broadcast::channel(256);
+        Self {
+            id,
+            vessel: stored.spec.vessel.clone(),
+            inner: Mutex::new(TwinInner {
+                spec: stored.spec,
+                current_q: stored.current_q,
+                state,
+                fault_reason: fault,
+                current_run: None,
+                created_at_ms,
+                updated_at_ms,
+                feed: FeedCounters::default(),
+                feed_newest_s: None,
+                recent: VecDeque::with_capacity(RECENT_SAMPLES),
+            }),
+            live,
+        }
+    }
+
+    pub fn lock(&self) -> std::sync::MutexGuard<'_, TwinInner> {
+        // A panic while holding this lock is a bug; keep serving the data.
+        self.inner.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// The twin's document.
+    pub fn document(&self) -> Twin {
+        let i = self.lock();
+        Twin {
+            id: self.id.clone(),
+            spec: i.spec.clone(),
+            current_q: i.current_q.clone(),
+            state: i.state,
+            fault_reason: i.fault_reason.clone(),
+            current_run: i.current_run.as_ref().map(|r| r.id.clone()),
+            keys: keys(&self.vessel, &self.id, &i.spec.motion),
+            feed: i.feed.clone(),
+            created_at: rfc3339_utc(i.created_at_ms),
+            updated_at: rfc3339_utc(i.updated_at_ms),
+        }
+    }
+
+    /// Takes one sample of the twin's live feed: history checks (order,
+    /// duplicates) against the newest accepted one, counters, and hand-off
+    /// to the running transfer.
+    pub fn accept_sample(
+        &self,
+        sample: Result<MotionSample, RejectReason>,
+    ) -> Result<(), RejectReason> {
+        let mut i = self.lock();
+        let checked = sample.and_then(|s| match i.feed_newest_s {
+            Some(newest) if s.time_s < newest => Err(RejectReason::OutOfOrder),
+            Some(newest) if s.time_s == newest => Err(RejectReason::Duplicate),
+            _ => Ok(s),
+        });
+        match checked {
+            Ok(s) => {
+                i.feed.accepted += 1;
+                i.feed_newest_s = Some(s.time_s);
+                i.feed.newest_time_s = Some(s.time_s);
+                if i.recent.len() == RECENT_SAMPLES {
+                    i.recent.pop_front();
+                }
+                i.recent.push_back(s);
+                if let Some(run) = &i.current_run {
+                    run.inbox_push(s);
+                }
+                FEED_ACCEPTED.fetch_add(1, Ordering::Relaxed);
+                Ok(())
+            }
+            Err(reason) => {
+                *i.feed
+                    .rejected
+                    .entry(reason.as_str().to_string())
+                    .or_insert(0) += 1;
+                FEED_REJECTED[reason_index(reason)].fetch_add(1, Ordering::Relaxed);
+                Err(reason)
+            }
+        }
+    }
+}
+
+/// Feed samples accepted and rejected by this node, for `/metrics`.
+pub static FEED_ACCEPTED: AtomicU64 = AtomicU64::new(0);
+pub static FEED_REJECTED: [AtomicU64; 6] = [const { AtomicU64::new(0) }; 6];
+
+pub fn reason_index(r: RejectReason) -> usize {
+    RejectReason::ALL.iter().position(|x| *x == r).unwrap_or(0)
+}
+
+pub fn keys(vessel: &str, id: &str, motion: &MotionSource) -> TwinKeys {
+    TwinKeys {
+        state: bus::state_key(vessel, id),
+        events: bus::events_key(vessel, id),
+        status: bus::status_key(vessel, id),
+        feed: match motion {
+            MotionSource::Zenoh { key, .. } => {
+                Some(key.clone().unwrap_or_else(|| bus::default_feed_key(vessel)))
+            }
+            _ => None,
+        },
+    }
+}
+
+/// Progress of a run, updated by its worker once per tick.
+#[derive(Debug, Clone, Default)]
+pub struct RunProgress {
+    pub simulated_s: f64,
+    pub samples: u64,
+}
+
+/// A run being stepped on this node.
+#[derive(Debug)]
+pub struct ActiveRun {
+    pub id: String,
+    pub twin_id: Option<String>,
+    pub kind: &'static str,
+    pub pace: Pace,
+    pub duration_s: f64,
+    pub columns: Vec<String>,
+    pub scenario: serde_json::Value,
+    pub created_at_ms: i64,
+    pub cancel: AtomicBool,
+    pub progress: Mutex<RunProgress>,
+    /// Live-feed samples waiting for the worker.
+    inbox: Mutex<Vec<MotionSample>>,
+}
+
+impl ActiveRun {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        id: String,
+        twin_id: Option<String>,
+        kind: &'static str,
+        pace: Pace,
+        duration_s: f64,
+        columns: Vec<String>,
+        scenario: serde_json::Value,
+        created_at_ms: i64,
+    ) -> Self {
+        Self {
+            id,
+            twin_id,
+            kind,
+            pace,
+            duration_s,
+            columns,
+            scenario,
+            created_at_ms,
+            cancel: AtomicBool::new(false),
+            progress: Mutex::new(RunProgress::default()),
+            inbox: Mutex::new(Vec::new()),
+        }
+    }
+
+    pub fn inbox_push(&self, s: MotionSample) {
+        self.inbox.lock().unwrap_or_else(|p| p.into_inner()).push(s);
+    }
+
+    /// Moves the waiting samples into `out` (kept by the worker, so the
+    /// buffers are reused).
+    pub fn inbox_drain(&self, out: &mut Vec<MotionSample>) {
+        let mut inbox = self.inbox.lock().unwrap_or_else(|p| p.into_inner());
+        out.append(&mut inbox);
+    }
+
+    pub fn progress(&self) -> RunProgress {
+        self.progress
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .clone()
+    }
+}
+
+/// Every twin and active run of this node.
+#[derive(Debug, Default)]
+pub struct Registry {
+    twins: RwLock<BTreeMap<String, Arc<TwinEntry>>>,
+    runs: RwLock<HashMap<String, Arc<ActiveRun>>>,
+}
+
+impl Registry {
+    pub fn twin(&self, id: &str) -> Option<Arc<TwinEntry>> {
+        self.twins
+            .read()
+            .unwrap_or_else(|p| p.into_inner())
+            .get(id)
+            .cloned()
+    }
+
+    pub fn insert_twin(&self, t: Arc<TwinEntry>) {
+        self.twins
+            .write()
+            .unwrap_or_else(|p| p.into_inner())
+            .insert(t.id.clone(), t);
+    }
+
+    pub fn remove_twin(&self, id: &str) -> Option<Arc<TwinEntry>> {
+        self.twins
+            .write()
+            .unwrap_or_else(|p| p.into_inner())
+            .remove(id)
+    }
+
+    pub fn twins(&self) -> Vec<Arc<TwinEntry>> {
+        self.twins
+            .read()
+            .unwrap_or_else(|p| p.into_inner())
+            .values()
+            .cloned()
+            .collect()
+    }
+
+    pub fn run(&self, id: &str) -> Option<Arc<ActiveRun>> {
+        self.runs
+            .read()
+            .unwrap_or_else(|p| p.into_inner())
+            .get(id)
+            .cloned()
+    }
+
+    pub fn insert_run(&self, r: Arc<ActiveRun>) {
+        self.runs
+            .write()
+            .unwrap_or_else(|p| p.into_inner())
+            .insert(r.id.clone(), r);
+    }
+
+    pub fn remove_run(&self, id: &str) {
+        self.runs
+            .write()
+            .unwrap_or_else(|p| p.into_inner())
+            .remove(id);
+    }
+
+    pub fn active_runs(&self) -> usize {
+        self.runs.read().unwrap_or_else(|p| p.into_inner()).len()
+    }
+
+    /// Twins by state, for `/metrics`.
+    pub fn count_by_state(&self) -> [(TwinState, u64); 3] {
+        let mut c = [
+            (TwinState::Idle, 0),
+            (TwinState::Running, 0),
+            (TwinState::Faulted, 0),
+        ];
+        for t in self.twins() {
+            let s = t.lock().state;
+            for e in c.iter_mut() {
+                if e.0 == s {
+                    e.1 += 1;
+                }
+            }
+        }
+        c
+    }
+}

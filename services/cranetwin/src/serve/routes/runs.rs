@@ -1,0 +1,364 @@
+//! `/api/v1/runs` and `/api/v1/simulations`: a run's status, progress and
+//! metrics; cancellation; its trajectory as JSON or CSV; scenario runs
+//! without a standing twin.
+
+use std::sync::Arc;
+
+use axum::extract::{Path, State};
+use axum::http::{header, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use cranetwin_api::rest::{
+    Pace, Problem, Run, RunAccepted, RunList, RunStatus, SimulationRequest, Trajectory,
+};
+use cranetwin_twin::metrics::MetricsAccumulator;
+use serde::Deserialize;
+use utoipa::IntoParams;
+
+use super::{ApiJson, ApiQuery, AppStateRef};
+use crate::serve::error::ApiError;
+use crate::serve::plan::MAX_RUN_S;
+use crate::serve::registry::ActiveRun;
+use crate::serve::scheduler::Job;
+use crate::store::{self, new_id, now_ms, rfc3339_utc, NewRun, RunFilter, RunKind, RunRecord};
+
+fn api_status(s: store::RunStatus) -> RunStatus {
+    match s {
+        store::RunStatus::Queued | store::RunStatus::Running => RunStatus::Running,
+        store::RunStatus::Finished => RunStatus::Finished,
+        store::RunStatus::Faulted => RunStatus::Faulted,
+        store::RunStatus::Cancelled => RunStatus::Cancelled,
+        store::RunStatus::Stopped => RunStatus::Stopped,
+        store::RunStatus::Interrupted => RunStatus::Interrupted,
+    }
+}
+
+fn active_doc(r: &ActiveRun) -> Run {
+    let p = r.progress();
+    Run {
+        id: r.id.clone(),
+        twin_id: r.twin_id.clone(),
+        kind: r.kind.to_string(),
+        status: RunStatus::Running,
+        fault_reason: None,
+        pace: r.pace,
+        simulated_s: p.simulated_s,
+        duration_s: r.duration_s,
+        progress: (p.simulated_s / r.duration_s).clamp(0.0, 1.0),
+        sample_count: p.samples,
+        columns: r.columns.clone(),
+        metrics: None,
+        scenario: r.scenario.clone(),
+        created_at: rfc3339_utc(r.created_at_ms),
+        finished_at: None,
+    }
+}
+
+fn stored_doc(r: &RunRecord) -> Run {
+    let config: serde_json::Value = serde_json::from_str(&r.config_json).unwrap_or_default();
+    let scenario = config.get("scenario").cloned().unwrap_or_default();
+    let duration_s = scenario
+        .get("duration_s")
+        .and_then(|v| v.as_f64())
+        .unwrap_or(r.simulated_s);
+    let pace = match config
+        .get("pace")
+        .or_else(|| config.get("transfer").and_then(|t| t.get("pace")))
+        .and_then(|v| v.as_str())
+    {
+        Some("fast") => Pace::Fast,
+        _ => Pace::Realtime,
+    };
+    Run {
+        id: r.id.clone(),
+        twin_id: r.twin_id.clone(),
+        kind: r.kind.as_str().to_string(),
+        status: api_status(r.status),
+        fault_reason: r.fault_reason.clone(),
+        pace,
+        simulated_s: r.simulated_s,
+        duration_s,
+        progress: if duration_s > 0.0 {
+            (r.simulated_s / duration_s).clamp(0.0, 1.0)
+        } else {
+            1.0
+        },
+        sample_count: r.sample_count,
+        columns: r.columns.clone(),
+        metrics: r
+            .metrics_json
+            .as_deref()
+            .and_then(|m| serde_json::from_str(m).ok()),
+        scenario,
+        created_at: rfc3339_utc(r.created_at_ms),
+        finished_at: r.finished_at_ms.map(rfc3339_utc),
+    }
+}
+
+async fn run_doc(state: &AppStateRef, id: &str) -> Result<Run, ApiError> {
+    if let Some(r) = state.registry.run(id) {
+        return Ok(active_doc(&r));
+    }
+    Ok(stored_doc(&state.store.get_run(id).await?))
+}
+
+/// A run: status, progress, metrics when it has ended.
+#[utoipa::path(get, path = "/api/v1/runs/{id}", tag = "runs", params(("id" = String, Path, description = "run id")),
+    responses((status = 200, body = Run), (status = 404, body = Problem)))]
+pub async fn get_one(
+    State(state): State<AppStateRef>,
+    Path(id): Path<String>,
+) -> Result<Json<Run>, ApiError> {
+    Ok(Json(run_doc(&state, &id).await?))
+}
+
+#[derive(Debug, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+pub struct RunListQuery {
+    /// Only runs with this status.
+    pub status: Option<String>,
+    /// Page size, 1 to 1000 (default 100).
+    pub limit: Option<u32>,
+    pub offset: Option<u64>,
+}
+
+/// The runs of a twin, newest first.
+#[utoipa::path(get, path = "/api/v1/twins/{id}/runs", tag = "runs", params(("id" = String, Path, description = "twin id"), RunListQuery),
+    responses((status = 200, body = RunList), (status = 404, body = Problem)))]
+pub async fn list_for_twin(
+    State(state): State<AppStateRef>,
+    Path(id): Path<String>,
+    ApiQuery(q): ApiQuery<RunListQuery>,
+) -> Result<Json<RunList>, ApiError> {
+    if state.registry.twin(&id).is_none() {
+        return Err(ApiError::not_found("twin", &id));
+    }
+    let status = match &q.status {
+        None => None,
+        Some(s) => Some(
+            s.parse::<store::RunStatus>()
+                .map_err(|e| ApiError::invalid("status", e))?,
+        ),
+    };
+    let limit = q.limit.unwrap_or(100);
+    if !(1..=1000).contains(&limit) {
+        return Err(ApiError::invalid("limit", "1 to 1000"));
+    }
+    let offset = q.offset.unwrap_or(0);
+    let (page, total) = state
+        .store
+        .list_runs(&RunFilter {
+            twin_id: Some(id),
+            status,
+            limit,
+            offset,
+        })
+        .await?;
+    let items = page
+        .iter()
+        .map(|r| {
+            state
+                .registry
+                .run(&r.id)
+                .map(|a| active_doc(&a))
+                .unwrap_or_else(|| stored_doc(r))
+        })
+        .collect();
+    Ok(Json(RunList {
+        items,
+        total,
+        limit: limit as u64,
+        offset,
+    }))
+}
+
+/// Cancel a running run; its samples so far are kept.
+#[utoipa::path(post, path = "/api/v1/runs/{id}/cancel", tag = "runs", params(("id" = String, Path, description = "run id")),
+    responses((status = 202, body = Run), (status = 404, body = Problem), (status = 409, body = Problem)))]
+pub async fn cancel(
+    State(state): State<AppStateRef>,
+    Path(id): Path<String>,
+) -> Result<impl IntoResponse, ApiError> {
+    match state.registry.run(&id) {
+        Some(r) => {
+            r.cancel.store(true, std::sync::atomic::Ordering::Release);
+            Ok((StatusCode::ACCEPTED, Json(active_doc(&r))))
+        }
+        None => {
+            let r = state.store.get_run(&id).await?;
+            Err(ApiError::Conflict(format!(
+                "run {id} has already ended ({})",
+                r.status.as_str()
+            )))
+        }
+    }
+}
+
+/// Most values a trajectory response may hold without decimation.
+const MAX_VALUES: u64 = 20_000_000;
+const MAX_POINTS: usize = 200_000;
+
+#[derive(Debug, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectoryQuery {
+    /// Window start, s of run time.
+    pub from: Option<f64>,
+    /// Window end, s.
+    pub to: Option<f64>,
+    /// Keep at most this many samples (stride decimation, last kept).
+    pub max_points: Option<usize>,
+    /// Comma-separated channel names; `t_s` is always first.
+    pub channels: Option<String>,
+    /// `json` (default) or `csv`.
+    pub format: Option<String>,
+}
+
+/// A run's samples: time window, channels, decimation, JSON or CSV.
+#[utoipa::path(get, path = "/api/v1/runs/{id}/trajectory", tag = "runs", params(("id" = String, Path, description = "run id"), TrajectoryQuery),
+    responses((status = 200, body = Trajectory), (status = 200, content_type = "text/csv", description = "format=csv"),
+        (status = 404, body = Problem), (status = 413, body = Problem), (status = 422, body = Problem)))]
+pub async fn trajectory(
+    State(state): State<AppStateRef>,
+    Path(id): Path<String>,
+    ApiQuery(q): ApiQuery<TrajectoryQuery>,
+) -> Result<Response, ApiError> {
+    let csv = match q.format.as_deref() {
+        None | Some("json") => false,
+        Some("csv") => true,
+        Some(other) => {
+            return Err(ApiError::invalid(
+                "format",
+                format!("json or csv, got {other:?}"),
+            ))
+        }
+    };
+    if let Some(m) = q.max_points {
+        if m == 0 || m > MAX_POINTS {
+            return Err(ApiError::invalid(
+                "max_points",
+                format!("1 to {MAX_POINTS}"),
+            ));
+        }
+    }
+    if let (Some(a), Some(b)) = (q.from, q.to) {
+        if a > b {
+            return Err(ApiError::invalid("to", "must not be before from"));
+        }
+    }
+    let rec = state.store.get_run(&id).await?;
+    let channels: Option<Vec<String>> = q.channels.as_ref().map(|c| {
+        c.split(',')
+            .map(|s| s.trim().to_string())
+            .filter(|s| !s.is_empty())
+            .collect()
+    });
+    if q.max_points.is_none() {
+        let width = channels
+            .as_ref()
+            .map(|c| c.len() + 1)
+            .unwrap_or(rec.columns.len()) as u64;
+        let span = rec.simulated_s.max(1e-9);
+        let window = q.to.unwrap_or(span).min(span) - q.from.unwrap_or(0.0).max(0.0);
+        let rows = (rec.sample_count as f64 * (window / span).clamp(0.0, 1.0)).ceil() as u64;
+        if rows * width > MAX_VALUES {
+            return Err(ApiError::TooLarge(format!(
+                "about {rows} samples of {width} channels; ask for max_points, fewer channels or a shorter window (limit {MAX_VALUES} values)"
+            )));
+        }
+    }
+    let t = state
+        .store
+        .trajectory(&id, q.from, q.to, channels.as_deref(), q.max_points)
+        .await?;
+    if csv {
+        let mut body = Vec::with_capacity(t.data.len() * 12);
+        t.write_csv(&mut body)
+            .map_err(|e| ApiError::Internal(e.to_string()))?;
+        let name = format!("attachment; filename=\"run-{id}.csv\"");
+        return Ok((
+            [
+                (header::CONTENT_TYPE, "text/csv; charset=utf-8".to_string()),
+                (header::CONTENT_DISPOSITION, name),
+            ],
+            body,
+        )
+            .into_response());
+    }
+    let doc = Trajectory {
+        run_id: id,
+        rows: t.rows().map(|r| r.to_vec()).collect(),
+        columns: t.columns,
+        total_in_window: t.total_in_window as u64,
+        decimated: t.decimated,
+    };
+    Ok(Json(doc).into_response())
+}
+
+/// Run a scenario file without a standing twin (what-if studies, CI).
+#[utoipa::path(post, path = "/api/v1/simulations", tag = "runs", request_body = SimulationRequest,
+    responses((status = 202, body = RunAccepted), (status = 400, body = Problem), (status = 422, body = Problem)))]
+pub async fn simulate(
+    State(state): State<AppStateRef>,
+    ApiJson(req): ApiJson<SimulationRequest>,
+) -> Result<impl IntoResponse, ApiError> {
+    let s = &req.scenario;
+    if !(s.duration_s.is_finite() && s.duration_s > 0.0 && s.duration_s <= MAX_RUN_S) {
+        return Err(ApiError::invalid(
+            "scenario.duration_s",
+            format!("must be in (0, {MAX_RUN_S}] s"),
+        ));
+    }
+    let stepper = cranetwin_twin::stepper(s, None).map_err(|e| match e {
+        cranetwin_twin::RunError::Build(b) => {
+            ApiError::invalid(format!("scenario.{}", b.field), b.reason)
+        }
+    })?;
+    let layout = stepper.layout().clone();
+    let spans = (0..layout.coordinates.len())
+        .map(|c| stepper.reference_span(c))
+        .collect();
+    let acc = MetricsAccumulator::new(&layout, spans, stepper.reference_end_s(), s.surface_band);
+    let run_id = new_id();
+    let scenario_json = serde_json::to_value(s).unwrap_or_default();
+    let run = Arc::new(ActiveRun::new(
+        run_id.clone(),
+        None,
+        "simulation",
+        req.pace,
+        s.duration_s,
+        layout.columns.clone(),
+        scenario_json.clone(),
+        now_ms(),
+    ));
+    state.writer.run_started(NewRun {
+        id: run_id.clone(),
+        twin_id: None,
+        kind: RunKind::Simulation,
+        config_json: serde_json::json!({"scenario": scenario_json, "pace": req.pace}).to_string(),
+        seed: 0,
+        columns: layout.columns.clone(),
+        status: store::RunStatus::Running,
+    })?;
+    state.registry.insert_run(run.clone());
+    let job = Job::new(
+        run,
+        None,
+        stepper,
+        acc,
+        s.name.clone(),
+        s.record_every,
+        usize::MAX,
+        crate::store::now_ms() as f64 * 1e-3,
+        None,
+    );
+    state
+        .scheduler
+        .submit(job)
+        .map_err(|_| ApiError::Unavailable)?;
+    let location = format!("/api/v1/runs/{run_id}");
+    Ok((
+        StatusCode::ACCEPTED,
+        [(header::LOCATION, location.clone())],
+        Json(RunAccepted { run_id, location }),
+    ))
+}

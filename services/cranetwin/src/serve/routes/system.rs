@@ -1,0 +1,115 @@
+//! Liveness, readiness and Prometheus metrics.
+
+use std::fmt::Write as _;
+use std::sync::atomic::Ordering;
+
+use axum::extract::State;
+use axum::http::{header, StatusCode};
+use axum::response::IntoResponse;
+use cranetwin_api::feed::RejectReason;
+
+use super::AppStateRef;
+use crate::serve::registry::{reason_index, FEED_ACCEPTED, FEED_REJECTED};
+
+/// The process is up.
+#[utoipa::path(get, path = "/healthz", tag = "system", responses((status = 200, description = "alive")))]
+pub async fn healthz() -> &'static str {
+    "ok\n"
+}
+
+/// The service takes work: the database answers and it is not stopping.
+#[utoipa::path(get, path = "/readyz", tag = "system", responses((status = 200, description = "ready"), (status = 503, description = "not ready")))]
+pub async fn readyz(State(state): State<AppStateRef>) -> impl IntoResponse {
+    if state.stopping.load(Ordering::Acquire) {
+        return (StatusCode::SERVICE_UNAVAILABLE, "stopping\n");
+    }
+    match sqlx::query("SELECT 1").execute(state.store.pool()).await {
+        Ok(_) => (StatusCode::OK, "ready\n"),
+        Err(_) => (StatusCode::SERVICE_UNAVAILABLE, "database unavailable\n"),
+    }
+}
+
+/// Prometheus text exposition.
+#[utoipa::path(get, path = "/metrics", tag = "system", responses((status = 200, content_type = "text/plain", description = "Prometheus metrics")))]
+pub async fn metrics(State(state): State<AppStateRef>) -> impl IntoResponse {
+    let mut out = String::with_capacity(2048);
+    let w = &mut out;
+    let _ = writeln!(
+        w,
+        "# HELP cranetwin_twins Twins hosted by this node, by state.\n# TYPE cranetwin_twins gauge"
+    );
+    for (s, n) in state.registry.count_by_state() {
+        let _ = writeln!(w, "cranetwin_twins{{state=\"{}\"}} {n}", s.as_str());
+    }
+    let st = &state.scheduler.stats;
+    let _ = writeln!(
+        w,
+        "# HELP cranetwin_steps_total Physics steps taken.\n# TYPE cranetwin_steps_total counter"
+    );
+    let _ = writeln!(
+        w,
+        "cranetwin_steps_total {}",
+        st.steps.load(Ordering::Relaxed)
+    );
+    let _ = writeln!(w, "# HELP cranetwin_runs_started_total Runs started since start-up.\n# TYPE cranetwin_runs_started_total counter");
+    let _ = writeln!(
+        w,
+        "cranetwin_runs_started_total {}",
+        st.runs_started.load(Ordering::Relaxed)
+    );
+    let _ = writeln!(
+        w,
+        "# HELP cranetwin_runs_active Runs being stepped.\n# TYPE cranetwin_runs_active gauge"
+    );
+    let _ = writeln!(w, "cranetwin_runs_active {}", state.registry.active_runs());
+    let _ = writeln!(w, "# HELP cranetwin_realtime_lag_seconds Largest lag of a paced run behind the wall clock in the last second.\n# TYPE cranetwin_realtime_lag_seconds gauge");
+    let _ = writeln!(
+        w,
+        "cranetwin_realtime_lag_seconds {}",
+        st.max_lag_ns.load(Ordering::Relaxed) as f64 * 1e-9
+    );
+    let _ = writeln!(w, "# HELP cranetwin_late_batches_total Paced batches that ended more than one physics step behind.\n# TYPE cranetwin_late_batches_total counter");
+    let _ = writeln!(
+        w,
+        "cranetwin_late_batches_total {}",
+        st.late_batches.load(Ordering::Relaxed)
+    );
+    let _ = writeln!(w, "# HELP cranetwin_feed_samples_accepted_total Live-feed samples accepted.\n# TYPE cranetwin_feed_samples_accepted_total counter");
+    let _ = writeln!(
+        w,
+        "cranetwin_feed_samples_accepted_total {}",
+        FEED_ACCEPTED.load(Ordering::Relaxed)
+    );
+    let _ = writeln!(w, "# HELP cranetwin_feed_samples_rejected_total Live-feed samples rejected, by reason.\n# TYPE cranetwin_feed_samples_rejected_total counter");
+    for r in RejectReason::ALL {
+        let _ = writeln!(
+            w,
+            "cranetwin_feed_samples_rejected_total{{reason=\"{}\"}} {}",
+            r.as_str(),
+            FEED_REJECTED[reason_index(r)].load(Ordering::Relaxed)
+        );
+    }
+    let ws = state.writer.stats();
+    let _ = writeln!(w, "# HELP cranetwin_store_commit_seconds Store writer commits.\n# TYPE cranetwin_store_commit_seconds summary");
+    let _ = writeln!(
+        w,
+        "cranetwin_store_commit_seconds_sum {}",
+        ws.total_commit_s
+    );
+    let _ = writeln!(w, "cranetwin_store_commit_seconds_count {}", ws.commits);
+    let _ = writeln!(w, "# HELP cranetwin_store_last_commit_seconds Duration of the last commit.\n# TYPE cranetwin_store_last_commit_seconds gauge");
+    let _ = writeln!(
+        w,
+        "cranetwin_store_last_commit_seconds {}",
+        ws.last_commit_s
+    );
+    let _ = writeln!(w, "# HELP cranetwin_store_rows_written_total Sample rows committed.\n# TYPE cranetwin_store_rows_written_total counter");
+    let _ = writeln!(w, "cranetwin_store_rows_written_total {}", ws.rows_written);
+    let _ = writeln!(w, "# HELP cranetwin_uptime_seconds Time since start-up.\n# TYPE cranetwin_uptime_seconds gauge");
+    let _ = writeln!(
+        w,
+        "cranetwin_uptime_seconds {}",
+        state.started.elapsed().as_secs_f64()
+    );
+    ([(header::CONTENT_TYPE, "text/plain; version=0.0.4")], out)
+}

@@ -1,0 +1,466 @@
+//! `/api/v1/twins`: create, list, get, update, delete; start a transfer;
+//! push a live feed; follow a twin over SSE.
+
+use std::convert::Infallible;
+use std::sync::Arc;
+use std::time::{SystemTime, UNIX_EPOCH};
+
+use axum::extract::{Path, State};
+use axum::http::{header, StatusCode};
+use axum::response::sse::{Event, KeepAlive, Sse};
+use axum::response::IntoResponse;
+use axum::Json;
+use cranetwin_api::bus as keys;
+use cranetwin_api::feed::RejectReason;
+use cranetwin_api::rest::{
+    FeedBatch, FeedRejection, FeedResult, MotionSource, Problem, RunAccepted, TransferRequest,
+    Twin, TwinCreate, TwinList, TwinState, TwinUpdate,
+};
+use cranetwin_twin::metrics::MetricsAccumulator;
+use cranetwin_twin::track::{TrackSample, VesselTrack};
+use cranetwin_twin::LiveFeed;
+use serde::Deserialize;
+use tokio_stream::wrappers::BroadcastStream;
+use tokio_stream::StreamExt;
+use utoipa::IntoParams;
+
+use super::{ApiJson, ApiQuery, AppStateRef};
+use crate::serve::error::ApiError;
+use crate::serve::plan;
+use crate::serve::registry::{ActiveRun, StoredTwin, TwinEntry};
+use crate::serve::scheduler::Job;
+use crate::serve::store_state;
+use crate::store::{self, new_id, now_ms, NewRun, NewTwin, RunKind, TwinFilter};
+
+fn twin_or_404(state: &AppStateRef, id: &str) -> Result<Arc<TwinEntry>, ApiError> {
+    state
+        .registry
+        .twin(id)
+        .ok_or_else(|| ApiError::not_found("twin", id))
+}
+
+fn stored_json(spec: &TwinCreate, q: &[f64]) -> String {
+    serde_json::to_string(&StoredTwin {
+        spec: spec.clone(),
+        current_q: q.to_vec(),
+    })
+    .unwrap_or_default()
+}
+
+/// Create a twin.
+#[utoipa::path(post, path = "/api/v1/twins", tag = "twins", request_body = TwinCreate,
+    responses((status = 201, body = Twin), (status = 400, body = Problem), (status = 422, body = Problem)))]
+pub async fn create(
+    State(state): State<AppStateRef>,
+    ApiJson(spec): ApiJson<TwinCreate>,
+) -> Result<impl IntoResponse, ApiError> {
+    plan::validate_twin(&spec, &spec.initial_q)?;
+    let id = new_id();
+    let rec = state
+        .store
+        .insert_twin(&NewTwin {
+            id: id.clone(),
+            name: spec.name.clone(),
+            vessel: spec.vessel.clone(),
+            spec_json: stored_json(&spec, &spec.initial_q),
+        })
+        .await?;
+    let q = spec.initial_q.clone();
+    let entry = Arc::new(TwinEntry::new(
+        id.clone(),
+        StoredTwin { spec, current_q: q },
+        TwinState::Idle,
+        None,
+        rec.created_at_ms,
+        rec.updated_at_ms,
+    ));
+    if let Err(e) = state.bus.attach(&entry) {
+        let _ = state.store.delete_twin(&id).await;
+        return Err(ApiError::Internal(e));
+    }
+    state.registry.insert_twin(entry.clone());
+    let location = format!("/api/v1/twins/{id}");
+    Ok((
+        StatusCode::CREATED,
+        [(header::LOCATION, location)],
+        Json(entry.document()),
+    ))
+}
+
+#[derive(Debug, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+pub struct ListQuery {
+    /// Only twins on this vessel.
+    pub vessel: Option<String>,
+    /// Only twins in this state (`idle`, `running`, `faulted`).
+    pub state: Option<String>,
+    /// Page size, 1 to 1000 (default 100).
+    pub limit: Option<u32>,
+    pub offset: Option<u64>,
+}
+
+/// List twins, oldest first.
+#[utoipa::path(get, path = "/api/v1/twins", tag = "twins", params(ListQuery),
+    responses((status = 200, body = TwinList), (status = 400, body = Problem)))]
+pub async fn list(
+    State(state): State<AppStateRef>,
+    ApiQuery(q): ApiQuery<ListQuery>,
+) -> Result<Json<TwinList>, ApiError> {
+    let state_filter = match &q.state {
+        None => None,
+        Some(s) => Some(
+            TwinState::parse(s)
+                .ok_or_else(|| ApiError::invalid("state", "one of idle, running, faulted"))?,
+        ),
+    };
+    let limit = q.limit.unwrap_or(100);
+    if !(1..=1000).contains(&limit) {
+        return Err(ApiError::invalid("limit", "1 to 1000"));
+    }
+    let offset = q.offset.unwrap_or(0);
+    let (page, total) = state
+        .store
+        .list_twins(&TwinFilter {
+            vessel: q.vessel.clone(),
+            state: state_filter.map(store_state),
+            limit,
+            offset,
+        })
+        .await?;
+    let items = page
+        .iter()
+        .filter_map(|r| state.registry.twin(&r.id))
+        .map(|t| t.document())
+        .collect();
+    Ok(Json(TwinList {
+        items,
+        total,
+        limit: limit as u64,
+        offset,
+    }))
+}
+
+/// A twin, with its state and feed counters.
+#[utoipa::path(get, path = "/api/v1/twins/{id}", tag = "twins", params(("id" = String, Path, description = "twin id")),
+    responses((status = 200, body = Twin), (status = 404, body = Problem)))]
+pub async fn get_one(
+    State(state): State<AppStateRef>,
+    Path(id): Path<String>,
+) -> Result<Json<Twin>, ApiError> {
+    Ok(Json(twin_or_404(&state, &id)?.document()))
+}
+
+/// Change an idle (or faulted) twin: controller, gains, motion source,
+/// wind, planning defaults. A faulted twin becomes idle.
+#[utoipa::path(patch, path = "/api/v1/twins/{id}", tag = "twins", request_body = TwinUpdate,
+    params(("id" = String, Path, description = "twin id")),
+    responses((status = 200, body = Twin), (status = 404, body = Problem), (status = 409, body = Problem), (status = 422, body = Problem)))]
+pub async fn update(
+    State(state): State<AppStateRef>,
+    Path(id): Path<String>,
+    ApiJson(u): ApiJson<TwinUpdate>,
+) -> Result<Json<Twin>, ApiError> {
+    let twin = twin_or_404(&state, &id)?;
+    let (spec, q) = {
+        let i = twin.lock();
+        if i.state == TwinState::Running {
+            return Err(ApiError::Conflict(format!(
+                "twin {id} is running a transfer; cancel it or wait"
+            )));
+        }
+        let mut spec = i.spec.clone();
+        if let Some(n) = &u.name {
+            spec.name = n.clone();
+        }
+        if let Some(c) = &u.controller {
+            spec.controller = c.clone();
+        }
+        if let Some(m) = &u.motion {
+            spec.motion = m.clone();
+        }
+        if let Some(w) = &u.wind_velocity_m_s {
+            spec.wind_velocity_m_s = Some(w.clone());
+        }
+        if let Some(p) = &u.planning {
+            spec.planning = p.clone();
+        }
+        (
+            spec,
+            u.current_q.clone().unwrap_or_else(|| i.current_q.clone()),
+        )
+    };
+    plan::validate_twin(&spec, &q).map_err(|e| match e {
+        ApiError::Invalid { field, reason }
+            if field.starts_with("initial_q") && u.current_q.is_some() =>
+        {
+            ApiError::Invalid {
+                field: field.replacen("initial_q", "current_q", 1),
+                reason,
+            }
+        }
+        other => other,
+    })?;
+    let motion_changed = u.motion.is_some();
+    {
+        let mut i = twin.lock();
+        if i.state == TwinState::Running {
+            return Err(ApiError::Conflict(format!(
+                "twin {id} started a transfer meanwhile"
+            )));
+        }
+        i.spec = spec.clone();
+        i.current_q = q.clone();
+        i.state = TwinState::Idle;
+        i.fault_reason = None;
+        i.updated_at_ms = now_ms();
+    }
+    state
+        .store
+        .update_twin(
+            &id,
+            &store::TwinUpdate {
+                name: u.name.clone(),
+                spec_json: Some(stored_json(&spec, &q)),
+                state: Some(store::TwinState::Idle),
+                ..Default::default()
+            },
+        )
+        .await?;
+    if motion_changed {
+        state.bus.attach(&twin).map_err(ApiError::Internal)?;
+    }
+    Ok(Json(twin.document()))
+}
+
+/// Delete a twin that is not running. Its runs stay (without the twin).
+#[utoipa::path(delete, path = "/api/v1/twins/{id}", tag = "twins", params(("id" = String, Path, description = "twin id")),
+    responses((status = 204), (status = 404, body = Problem), (status = 409, body = Problem)))]
+pub async fn delete(
+    State(state): State<AppStateRef>,
+    Path(id): Path<String>,
+) -> Result<StatusCode, ApiError> {
+    let twin = twin_or_404(&state, &id)?;
+    if twin.lock().state == TwinState::Running {
+        return Err(ApiError::Conflict(format!(
+            "twin {id} is running a transfer; cancel it first"
+        )));
+    }
+    state.store.delete_twin(&id).await?;
+    state.registry.remove_twin(&id);
+    state.bus.detach(&id);
+    Ok(StatusCode::NO_CONTENT)
+}
+
+fn unix_now_s() -> f64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_secs_f64())
+        .unwrap_or(0.0)
+}
+
+/// Plan a transfer and start it: `202` with the run id.
+#[utoipa::path(post, path = "/api/v1/twins/{id}/transfers", tag = "runs", request_body = TransferRequest,
+    params(("id" = String, Path, description = "twin id")),
+    responses((status = 202, body = RunAccepted), (status = 404, body = Problem), (status = 409, body = Problem), (status = 422, body = Problem)))]
+pub async fn transfer(
+    State(state): State<AppStateRef>,
+    Path(id): Path<String>,
+    ApiJson(req): ApiJson<TransferRequest>,
+) -> Result<impl IntoResponse, ApiError> {
+    let twin = twin_or_404(&state, &id)?;
+    let run_id = new_id();
+    let mut i = twin.lock();
+    match i.state {
+        TwinState::Running => {
+            return Err(ApiError::Conflict(format!(
+                "twin {id} is busy with run {}",
+                i.current_run.as_ref().map(|r| r.id.as_str()).unwrap_or("?")
+            )))
+        }
+        TwinState::Faulted => {
+            return Err(ApiError::Conflict(format!(
+                "twin {id} is faulted ({}); PATCH it to reset",
+                i.fault_reason.as_deref().unwrap_or("no reason")
+            )))
+        }
+        TwinState::Idle => {}
+    }
+    let scenario = plan::transfer(&i.spec, &i.current_q, &req, &format!("transfer {run_id}"))?;
+    let epoch_s = unix_now_s();
+    let live = match &i.spec.motion {
+        MotionSource::Zenoh { timeout_s, .. } | MotionSource::Rest { timeout_s } => {
+            let newest = i.feed_newest_s;
+            match newest {
+                Some(t) if epoch_s - t <= *timeout_s => {}
+                Some(t) => {
+                    return Err(ApiError::Conflict(format!(
+                        "the twin's motion feed is stale: newest sample {:.3} s old (timeout {timeout_s} s)",
+                        epoch_s - t
+                    )))
+                }
+                None => return Err(ApiError::Conflict("the twin's motion feed has sent no sample yet".into())),
+            }
+            let mut track = VesselTrack::live(2.0 + timeout_s);
+            for s in &i.recent {
+                let _ = track.push(TrackSample {
+                    t: s.time_s - epoch_s,
+                    pose: [s.heave_m, s.roll_rad, s.pitch_rad, s.yaw_rad],
+                    rate: s
+                        .rates
+                        .map(|r| [r.heave_m_s, r.roll_rad_s, r.pitch_rad_s, r.yaw_rad_s]),
+                    acceleration: s
+                        .accelerations
+                        .map(|a| [a.heave_m_s2, a.roll_rad_s2, a.pitch_rad_s2, a.yaw_rad_s2]),
+                });
+            }
+            Some(LiveFeed {
+                track,
+                timeout_s: *timeout_s,
+            })
+        }
+        _ => None,
+    };
+    let stepper = cranetwin_twin::stepper(&scenario, live).map_err(|e| match e {
+        cranetwin_twin::RunError::Build(b) => {
+            ApiError::invalid(plan::twin_field(&b.field), b.reason)
+        }
+    })?;
+    let layout = stepper.layout().clone();
+    let spans = (0..layout.coordinates.len())
+        .map(|c| stepper.reference_span(c))
+        .collect();
+    let acc = MetricsAccumulator::new(
+        &layout,
+        spans,
+        stepper.reference_end_s(),
+        scenario.surface_band,
+    );
+    let scenario_json = serde_json::to_value(&scenario).unwrap_or_default();
+    let run = Arc::new(ActiveRun::new(
+        run_id.clone(),
+        Some(id.clone()),
+        "transfer",
+        req.pace,
+        scenario.duration_s,
+        layout.columns.clone(),
+        scenario_json.clone(),
+        now_ms(),
+    ));
+    let telemetry_every = ((1.0 / (i.spec.telemetry_hz * scenario.step_s)).round() as usize).max(1);
+    let config =
+        serde_json::json!({"twin": i.spec, "transfer": req, "scenario": scenario_json}).to_string();
+    state
+        .writer
+        .run_started(NewRun {
+            id: run_id.clone(),
+            twin_id: Some(id.clone()),
+            kind: RunKind::Transfer,
+            config_json: config,
+            seed: 0,
+            columns: layout.columns.clone(),
+            status: store::RunStatus::Running,
+        })
+        .map_err(ApiError::from)?;
+    i.state = TwinState::Running;
+    i.fault_reason = None;
+    i.current_run = Some(run.clone());
+    i.updated_at_ms = now_ms();
+    drop(i);
+    let _ = state
+        .writer
+        .twin_state(&id, store::TwinState::Running, None);
+    state.registry.insert_run(run.clone());
+    let state_key: Arc<str> = Arc::from(keys::state_key(&twin.vessel, &twin.id).as_str());
+    let job = Job::new(
+        run,
+        Some(twin.clone()),
+        stepper,
+        acc,
+        scenario.name.clone(),
+        scenario.record_every,
+        telemetry_every,
+        epoch_s,
+        Some(state_key),
+    );
+    state
+        .scheduler
+        .submit(job)
+        .map_err(|_| ApiError::Unavailable)?;
+    let started =
+        serde_json::json!({"version": 1, "event": "started", "run_id": run_id, "twin_id": id})
+            .to_string();
+    let payload: Arc<str> = Arc::from(started.as_str());
+    state.bus_handle.send(crate::serve::bus::BusMsg::Put {
+        key: Arc::from(keys::events_key(&twin.vessel, &twin.id).as_str()),
+        payload: payload.clone(),
+    });
+    let _ = twin.live.send(crate::serve::registry::LiveMessage {
+        event: "run",
+        json: payload,
+    });
+    let location = format!("/api/v1/runs/{run_id}");
+    Ok((
+        StatusCode::ACCEPTED,
+        [(header::LOCATION, location.clone())],
+        Json(RunAccepted { run_id, location }),
+    ))
+}
+
+/// Push live motion samples (format v1) to a twin whose motion source is
+/// `rest`. Each sample is accepted or refused with its reason.
+#[utoipa::path(post, path = "/api/v1/twins/{id}/feed", tag = "twins", request_body = FeedBatch,
+    params(("id" = String, Path, description = "twin id")),
+    responses((status = 200, body = FeedResult), (status = 404, body = Problem), (status = 409, body = Problem)))]
+pub async fn feed(
+    State(state): State<AppStateRef>,
+    Path(id): Path<String>,
+    ApiJson(batch): ApiJson<FeedBatch>,
+) -> Result<Json<FeedResult>, ApiError> {
+    let twin = twin_or_404(&state, &id)?;
+    if !matches!(twin.lock().spec.motion, MotionSource::Rest { .. }) {
+        return Err(ApiError::Conflict(format!(
+            "twin {id} does not take a REST feed (its motion source is not \"rest\")"
+        )));
+    }
+    if batch.samples.len() > 10_000 {
+        return Err(ApiError::invalid(
+            "samples",
+            "at most 10000 samples per batch",
+        ));
+    }
+    let mut result = FeedResult {
+        accepted: 0,
+        rejected: Vec::new(),
+    };
+    for (index, s) in batch.samples.into_iter().enumerate() {
+        match twin.accept_sample(s.check().map(|_| s)) {
+            Ok(()) => result.accepted += 1,
+            Err(reason) => result.rejected.push(FeedRejection {
+                index,
+                reason: reason_text(reason),
+            }),
+        }
+    }
+    Ok(Json(result))
+}
+
+fn reason_text(r: RejectReason) -> String {
+    r.as_str().to_string()
+}
+
+/// Server-sent events: `state` (the telemetry message) and `run` (started,
+/// finished, faulted, cancelled, stopped).
+#[utoipa::path(get, path = "/api/v1/twins/{id}/live", tag = "twins", params(("id" = String, Path, description = "twin id")),
+    responses((status = 200, content_type = "text/event-stream", description = "SSE stream"), (status = 404, body = Problem)))]
+pub async fn live(
+    State(state): State<AppStateRef>,
+    Path(id): Path<String>,
+) -> Result<impl IntoResponse, ApiError> {
+    let twin = twin_or_404(&state, &id)?;
+    let rx = twin.live.subscribe();
+    // A slow client skips messages (Lagged) instead of holding the twin.
+    let stream = BroadcastStream::new(rx)
+        .filter_map(|m| m.ok())
+        .map(|m| Ok::<_, Infallible>(Event::default().event(m.event).data(m.json.as_ref())));
+    Ok(Sse::new(stream).keep_alive(KeepAlive::default()))
+}

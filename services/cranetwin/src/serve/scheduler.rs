@@ -1,0 +1,519 @@
+//! The workers that step the runs. A few OS threads (one per core) each own
+//! a share of the active runs and step them in batches: a paced run up to
+//! the wall clock, a fast run for a slice of the tick. A run is plain data
+//! (a `TwinStepper`, its metrics accumulator and reused buffers); the
+//! per-step path touches no lock, no channel and no allocation. Once per
+//! batch a worker hands recorded rows to the store writer, telemetry to
+//! the bus and the SSE streams, and progress to the registry.
+
+use std::fmt::Write as _;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{mpsc, Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use cranetwin_api::feed::MotionSample;
+use cranetwin_api::rest::{Pace, TwinState};
+use cranetwin_twin::metrics::MetricsAccumulator;
+use cranetwin_twin::track::TrackSample;
+use cranetwin_twin::{StepStatus, TwinStepper};
+
+use super::bus::{BusHandle, BusMsg};
+use super::registry::{ActiveRun, LiveMessage, Registry, TwinEntry};
+use crate::store::{RunFinish, RunStatus as StoredStatus, WriterHandle};
+
+/// How often a worker wakes when all its runs are paced.
+const TICK: Duration = Duration::from_millis(2);
+/// Wall time a fast run may take per tick before the others get a turn.
+const FAST_SLICE: Duration = Duration::from_millis(4);
+/// Recorded rows are handed to the writer at least this often.
+const FLUSH_EVERY: Duration = Duration::from_millis(250);
+
+/// What happened to a run, for the lifecycle task (store, events).
+#[derive(Debug)]
+pub struct RunEnded {
+    pub run: Arc<ActiveRun>,
+    pub twin: Option<Arc<TwinEntry>>,
+    pub status: StoredStatus,
+    pub fault: Option<String>,
+    /// Where the crane stands after the run (None: unchanged).
+    pub final_q: Option<Vec<f64>>,
+    pub simulated_s: f64,
+}
+
+/// Counters for `/metrics`.
+#[derive(Debug, Default)]
+pub struct SchedulerStats {
+    pub steps: AtomicU64,
+    /// Largest lag of a paced run behind the wall clock after its batch, in
+    /// the last second (ns).
+    pub max_lag_ns: AtomicU64,
+    /// Paced batches that ended more than one physics step behind.
+    pub late_batches: AtomicU64,
+    pub runs_started: AtomicU64,
+}
+
+/// One run on a worker.
+pub struct Job {
+    pub run: Arc<ActiveRun>,
+    pub twin: Option<Arc<TwinEntry>>,
+    pub stepper: Box<dyn TwinStepper>,
+    pub acc: MetricsAccumulator,
+    pub scenario_name: String,
+    pub record_every: usize,
+    pub telemetry_every: usize,
+    /// Unix time of run time 0, s (maps live-feed sender time to run time).
+    pub epoch_s: f64,
+    pub state_key: Option<Arc<str>>,
+    row: Vec<f64>,
+    pending: Vec<f64>,
+    feed: Vec<MotionSample>,
+    text: String,
+    k: usize,
+    start: Instant,
+    last_flush: Instant,
+    last_recorded_k: Option<usize>,
+}
+
+impl Job {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        run: Arc<ActiveRun>,
+        twin: Option<Arc<TwinEntry>>,
+        stepper: Box<dyn TwinStepper>,
+        acc: MetricsAccumulator,
+        scenario_name: String,
+        record_every: usize,
+        telemetry_every: usize,
+        epoch_s: f64,
+        state_key: Option<Arc<str>>,
+    ) -> Self {
+        let width = stepper.layout().width();
+        let now = Instant::now();
+        Self {
+            run,
+            twin,
+            stepper,
+            acc,
+            scenario_name,
+            record_every: record_every.max(1),
+            telemetry_every: telemetry_every.max(1),
+            epoch_s,
+            state_key,
+            row: vec![0.0; width],
+            pending: Vec::with_capacity(width * 64),
+            feed: Vec::with_capacity(64),
+            text: String::with_capacity(512),
+            k: 0,
+            start: now,
+            last_flush: now,
+            last_recorded_k: None,
+        }
+    }
+}
+
+/// Shared sinks of every worker.
+#[derive(Clone)]
+pub struct Sinks {
+    pub writer: WriterHandle,
+    pub bus: BusHandle,
+    pub ended: tokio::sync::mpsc::UnboundedSender<RunEnded>,
+    pub stats: Arc<SchedulerStats>,
+}
+
+pub struct Scheduler {
+    senders: Vec<mpsc::Sender<Job>>,
+    next: AtomicUsize,
+    shutdown: Arc<AtomicBool>,
+    threads: Mutex<Vec<JoinHandle<()>>>,
+    pub stats: Arc<SchedulerStats>,
+}
+
+impl Scheduler {
+    pub fn start(workers: usize, sinks: Sinks, registry: Arc<Registry>) -> Self {
+        let shutdown = Arc::new(AtomicBool::new(false));
+        let mut senders = Vec::new();
+        let mut threads = Vec::new();
+        let stats = sinks.stats.clone();
+        for w in 0..workers.max(1) {
+            let (tx, rx) = mpsc::channel();
+            senders.push(tx);
+            let (sinks, registry, shutdown) = (sinks.clone(), registry.clone(), shutdown.clone());
+            threads.push(
+                std::thread::Builder::new()
+                    .name(format!("twin-worker-{w}"))
+                    .spawn(move || worker(rx, sinks, registry, shutdown))
+                    .expect("spawn a worker thread"),
+            );
+        }
+        Self {
+            senders,
+            next: AtomicUsize::new(0),
+            shutdown,
+            threads: Mutex::new(threads),
+            stats,
+        }
+    }
+
+    /// Hands a run to a worker (round robin).
+    pub fn submit(&self, job: Job) -> Result<(), String> {
+        if self.shutdown.load(Ordering::Acquire) {
+            return Err("shutting down".into());
+        }
+        let i = self.next.fetch_add(1, Ordering::Relaxed) % self.senders.len();
+        self.stats.runs_started.fetch_add(1, Ordering::Relaxed);
+        self.senders[i]
+            .send(job)
+            .map_err(|_| "worker gone".to_string())
+    }
+
+    /// Stops every run (status `stopped`) and waits for the workers.
+    pub fn shutdown(&self) {
+        self.shutdown.store(true, Ordering::Release);
+        let threads = std::mem::take(&mut *self.threads.lock().unwrap_or_else(|p| p.into_inner()));
+        for t in threads {
+            let _ = t.join();
+        }
+    }
+}
+
+fn worker(
+    rx: mpsc::Receiver<Job>,
+    sinks: Sinks,
+    registry: Arc<Registry>,
+    shutdown: Arc<AtomicBool>,
+) {
+    let mut jobs: Vec<Job> = Vec::new();
+    let mut lag_window = Instant::now();
+    let mut max_lag = 0.0f64;
+    loop {
+        if shutdown.load(Ordering::Acquire) {
+            while let Ok(job) = rx.try_recv() {
+                jobs.push(job);
+            }
+            for job in jobs.drain(..) {
+                finish(
+                    job,
+                    StoredStatus::Stopped,
+                    Some("the service shut down".into()),
+                    &sinks,
+                    &registry,
+                );
+            }
+            return;
+        }
+        if jobs.is_empty() {
+            match rx.recv_timeout(Duration::from_millis(50)) {
+                Ok(job) => jobs.push(job),
+                Err(mpsc::RecvTimeoutError::Timeout) => continue,
+                Err(mpsc::RecvTimeoutError::Disconnected) => return,
+            }
+        }
+        while let Ok(job) = rx.try_recv() {
+            jobs.push(job);
+        }
+        let tick = Instant::now();
+        let mut any_fast = false;
+        let mut i = 0;
+        while i < jobs.len() {
+            let job = &mut jobs[i];
+            if job.run.cancel.load(Ordering::Acquire) {
+                let job = jobs.swap_remove(i);
+                finish(job, StoredStatus::Cancelled, None, &sinks, &registry);
+                continue;
+            }
+            let status = advance(job, &sinks, &mut max_lag);
+            if job.run.pace == Pace::Fast {
+                any_fast = true;
+            }
+            match status {
+                StepStatus::Continue => i += 1,
+                StepStatus::Finished => {
+                    let job = jobs.swap_remove(i);
+                    finish(job, StoredStatus::Finished, None, &sinks, &registry);
+                }
+                StepStatus::Faulted => {
+                    let job = jobs.swap_remove(i);
+                    let reason = job
+                        .stepper
+                        .fault()
+                        .map(|f| format!("t = {:.3} s: {}", f.t_s, f.reason));
+                    finish(job, StoredStatus::Faulted, reason, &sinks, &registry);
+                }
+            }
+        }
+        if lag_window.elapsed() >= Duration::from_secs(1) {
+            sinks
+                .stats
+                .max_lag_ns
+                .store((max_lag * 1e9) as u64, Ordering::Relaxed);
+            max_lag = 0.0;
+            lag_window = Instant::now();
+        }
+        if !any_fast {
+            let spent = tick.elapsed();
+            if spent < TICK {
+                std::thread::sleep(TICK - spent);
+            }
+        }
+    }
+}
+
+/// Steps one run for this tick.
+fn advance(job: &mut Job, sinks: &Sinks, max_lag: &mut f64) -> StepStatus {
+    // Live samples first: the physics between now and the wall clock uses
+    // them.
+    if job.twin.is_some() {
+        job.run.inbox_drain(&mut job.feed);
+        for s in job.feed.drain(..) {
+            let sample = TrackSample {
+                t: s.time_s - job.epoch_s,
+                pose: [s.heave_m, s.roll_rad, s.pitch_rad, s.yaw_rad],
+                rate: s
+                    .rates
+                    .map(|r| [r.heave_m_s, r.roll_rad_s, r.pitch_rad_s, r.yaw_rad_s]),
+                acceleration: s
+                    .accelerations
+                    .map(|a| [a.heave_m_s2, a.roll_rad_s2, a.pitch_rad_s2, a.yaw_rad_s2]),
+            };
+            // Order and duplicates were checked on arrival; a run without a
+            // live feed ignores samples.
+            let _ = job.stepper.push_motion(sample);
+        }
+    }
+    let h = job.stepper.step_s();
+    let mut status = StepStatus::Continue;
+    let mut steps = 0u64;
+    match job.run.pace {
+        Pace::Realtime => {
+            let target = job.start.elapsed().as_secs_f64();
+            while job.stepper.t() <= target {
+                status = step_once(job, sinks);
+                steps += 1;
+                if status != StepStatus::Continue {
+                    break;
+                }
+            }
+            if status == StepStatus::Continue {
+                let lag = job.start.elapsed().as_secs_f64() - job.stepper.t();
+                *max_lag = max_lag.max(lag);
+                if lag > h {
+                    sinks.stats.late_batches.fetch_add(1, Ordering::Relaxed);
+                }
+            }
+        }
+        Pace::Fast => {
+            let slice = Instant::now();
+            'slice: loop {
+                for _ in 0..64 {
+                    status = step_once(job, sinks);
+                    steps += 1;
+                    if status != StepStatus::Continue {
+                        break 'slice;
+                    }
+                }
+                if slice.elapsed() >= FAST_SLICE {
+                    break;
+                }
+            }
+        }
+    }
+    sinks.stats.steps.fetch_add(steps, Ordering::Relaxed);
+    {
+        let mut p = job.run.progress.lock().unwrap_or_else(|p| p.into_inner());
+        p.simulated_s = job.row[0];
+    }
+    if job.last_flush.elapsed() >= FLUSH_EVERY {
+        flush(job, sinks);
+    }
+    status
+}
+
+fn flush(job: &mut Job, sinks: &Sinks) {
+    job.last_flush = Instant::now();
+    if job.pending.is_empty() {
+        return;
+    }
+    let width = job.row.len();
+    let rows = std::mem::replace(&mut job.pending, Vec::with_capacity(width * 64));
+    let n = (rows.len() / width) as u64;
+    // A closed writer means the service is stopping; the run ends with it.
+    let _ = sinks.writer.append_samples(&job.run.id, rows);
+    job.run
+        .progress
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .samples += n;
+}
+
+/// One physics step: the row into the metrics, the store grid and the
+/// telemetry grid.
+fn step_once(job: &mut Job, sinks: &Sinks) -> StepStatus {
+    let status = job.stepper.step(&mut job.row);
+    job.acc.push(&job.row);
+    let k = job.k;
+    job.k += 1;
+    if k % job.record_every == 0 || status != StepStatus::Continue {
+        job.pending.extend_from_slice(&job.row);
+        job.last_recorded_k = Some(k);
+    }
+    if k % job.telemetry_every == 0 {
+        telemetry(job, sinks);
+    }
+    status
+}
+
+fn number(out: &mut String, v: f64) {
+    if v.is_finite() {
+        let _ = write!(out, "{v}");
+    } else {
+        out.push_str("null");
+    }
+}
+
+fn named(out: &mut String, key: &str, names: &[String], values: &[f64], suffix: &str) {
+    let _ = write!(out, ",\"{key}\":{{");
+    for (j, (n, v)) in names.iter().zip(values).enumerate() {
+        if j > 0 {
+            out.push(',');
+        }
+        let _ = write!(out, "\"{n}{suffix}\":");
+        number(out, *v);
+    }
+    out.push('}');
+}
+
+/// The state message (format documented in docs/api.md), written into the
+/// job's reused buffer.
+fn telemetry(job: &mut Job, sinks: &Sinks) {
+    let Some(twin) = &job.twin else { return };
+    let layout = job.stepper.layout();
+    let o = layout.offsets();
+    let n = layout.coordinates.len();
+    let m = layout.actuators.len();
+    let r = &job.row;
+    let out = &mut job.text;
+    out.clear();
+    let _ = write!(
+        out,
+        "{{\"version\":1,\"twin_id\":\"{}\",\"vessel\":\"{}\",\"run_id\":\"{}\",\"t_s\":",
+        twin.id, twin.vessel, job.run.id
+    );
+    number(out, r[0]);
+    named(out, "q", &layout.coordinates, &r[o.q..o.q + n], "");
+    named(
+        out,
+        "q_dot",
+        &layout.coordinates,
+        &r[o.q_dot..o.q_dot + n],
+        "",
+    );
+    named(
+        out,
+        "q_ref",
+        &layout.coordinates,
+        &r[o.q_ref..o.q_ref + n],
+        "",
+    );
+    named(out, "u", &layout.actuators, &r[o.u..o.u + m], "");
+    out.push_str(",\"sway_ground_rad\":[");
+    number(out, r[o.sway]);
+    out.push(',');
+    number(out, r[o.sway + 1]);
+    out.push(']');
+    named(out, "signals", &layout.signal_names, &r[o.signals..], "");
+    out.push('}');
+    let json: Arc<str> = Arc::from(out.as_str());
+    if let Some(key) = &job.state_key {
+        sinks.bus.send(BusMsg::Put {
+            key: key.clone(),
+            payload: json.clone(),
+        });
+    }
+    let _ = twin.live.send(LiveMessage {
+        event: "state",
+        json,
+    });
+}
+
+/// Ends a run: the last rows and the metrics to the store, the twin back to
+/// idle (or faulted), the lifecycle task told.
+fn finish(
+    mut job: Job,
+    status: StoredStatus,
+    fault: Option<String>,
+    sinks: &Sinks,
+    registry: &Registry,
+) {
+    // The row of the current time, if it was not on the grid.
+    if job.k > 0 && job.last_recorded_k != Some(job.k - 1) {
+        job.pending.extend_from_slice(&job.row);
+    }
+    flush(&mut job, sinks);
+    let fault_value = job
+        .stepper
+        .fault()
+        .cloned()
+        .map(|f| cranetwin_twin::run::Fault {
+            t_s: f.t_s,
+            reason: f.reason,
+        });
+    let metrics = job.acc.finish(
+        &job.scenario_name,
+        job.stepper.layout(),
+        fault_value,
+        job.stepper.design().cloned(),
+    );
+    let simulated_s = if job.k > 0 { job.row[0] } else { 0.0 };
+    let fault_reason = match status {
+        StoredStatus::Faulted | StoredStatus::Stopped => fault.clone(),
+        _ => None,
+    };
+    let _ = sinks.writer.run_finished(
+        &job.run.id,
+        RunFinish {
+            status,
+            fault_reason: fault_reason.clone(),
+            metrics_json: serde_json::to_string(&metrics).ok(),
+            simulated_s,
+        },
+    );
+    let final_q = match status {
+        StoredStatus::Finished | StoredStatus::Cancelled | StoredStatus::Stopped if job.k > 0 => {
+            let layout = job.stepper.layout();
+            let o = layout.offsets();
+            let q: Vec<f64> = (0..layout.coordinates.len())
+                .map(|i| job.row[o.q + i])
+                .collect();
+            Some(q)
+        }
+        _ => None,
+    };
+    if let Some(twin) = &job.twin {
+        let mut i = twin.lock();
+        i.current_run = None;
+        match status {
+            StoredStatus::Faulted => {
+                i.state = TwinState::Faulted;
+                i.fault_reason = fault_reason.clone();
+            }
+            _ => {
+                i.state = TwinState::Idle;
+                i.fault_reason = None;
+            }
+        }
+        if let Some(q) = &final_q {
+            i.current_q = q.clone();
+        }
+        i.updated_at_ms = crate::store::now_ms();
+    }
+    registry.remove_run(&job.run.id);
+    let _ = sinks.ended.send(RunEnded {
+        run: job.run.clone(),
+        twin: job.twin.clone(),
+        status,
+        fault: fault_reason,
+        final_q,
+        simulated_s,
+    });
+}

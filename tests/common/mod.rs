@@ -54,3 +54,4 @@ pub fn readme_example(marker: &str) -> String {
     let body = &after[after.find("<<'EOF'\n").expect("heredoc") + 8..];
     body[..body.find("\nEOF\n").expect("heredoc end")].to_string()
 }
+pub mod service;

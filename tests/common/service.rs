@@ -1,0 +1,195 @@
+//! A real `cranetwin serve` for the end-to-end tests: its own temporary
+//! database, a free HTTP port, a Zenoh peer on its own loopback port with
+//! scouting off; driven only through HTTP and Zenoh.
+#![allow(dead_code)]
+
+use std::io::{BufRead, BufReader};
+use std::net::TcpListener;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+pub fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+/// A scratch folder per test, removed when the test passes.
+pub struct Scratch(pub PathBuf);
+
+impl Scratch {
+    pub fn new(name: &str) -> Scratch {
+        let p = std::env::temp_dir().join(format!("cranetwin-e2e-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&p);
+        std::fs::create_dir_all(&p).unwrap();
+        Scratch(p)
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+pub struct Service {
+    pub child: Child,
+    pub base: String,
+    pub zenoh_endpoint: String,
+    pub db: PathBuf,
+    pub log: mpsc::Receiver<String>,
+    agent: ureq::Agent,
+}
+
+pub struct Reply {
+    pub status: u16,
+    pub content_type: String,
+    pub text: String,
+}
+
+impl Reply {
+    pub fn json(&self) -> Value {
+        serde_json::from_str(&self.text).unwrap_or_else(|e| panic!("not JSON ({e}): {}", self.text))
+    }
+}
+
+/// A zenoh config file for the service: peer, listening on one loopback
+/// port, no scouting.
+pub fn zenoh_config(dir: &Path, port: u16) -> PathBuf {
+    let cfg = cranetwin_api::bus::peer_config(&[format!("tcp/127.0.0.1:{port}")], &[]);
+    let p = dir.join("zenoh.json5");
+    std::fs::write(&p, cfg.to_string()).unwrap();
+    p
+}
+
+impl Service {
+    /// Starts the service on `db` (created if missing) and waits until it
+    /// listens.
+    pub fn start(dir: &Path, db: &Path, zenoh_port: u16) -> Service {
+        let cfg = zenoh_config(dir, zenoh_port);
+        let mut child = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
+            .current_dir(dir)
+            .args(["serve", "--listen", "127.0.0.1:0", "--db"])
+            .arg(db)
+            .arg("--zenoh-config")
+            .arg(&cfg)
+            .env_remove("CRANETWIN_TOKEN")
+            .env_remove("ZENOH_CONFIG")
+            .env_remove("CRANETWIN_CONFIG")
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start cranetwin serve");
+        let stderr = child.stderr.take().unwrap();
+        let (tx, rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        let deadline = Instant::now() + Duration::from_secs(30);
+        let base = loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            match rx.recv_timeout(left) {
+                Ok(line) => {
+                    if let Some(rest) = line.strip_prefix("cranetwin: listening on ") {
+                        break rest.split_whitespace().next().unwrap().to_string();
+                    }
+                }
+                Err(_) => {
+                    let _ = child.kill();
+                    panic!("cranetwin serve did not start");
+                }
+            }
+        };
+        let agent: ureq::Agent = ureq::Agent::config_builder().http_status_as_error(false).build().into();
+        Service { child, base, zenoh_endpoint: format!("tcp/127.0.0.1:{zenoh_port}"), db: db.to_path_buf(), log: rx, agent }
+    }
+
+    fn reply(r: Result<ureq::http::Response<ureq::Body>, ureq::Error>) -> Reply {
+        let mut r = r.expect("HTTP request");
+        let status = r.status().as_u16();
+        let content_type = r.headers().get("content-type").and_then(|v| v.to_str().ok()).unwrap_or("").to_string();
+        let text = r.body_mut().with_config().limit(1 << 30).read_to_string().unwrap_or_default();
+        Reply { status, content_type, text }
+    }
+
+    pub fn get(&self, path: &str) -> Reply {
+        Self::reply(self.agent.get(format!("{}{path}", self.base)).call())
+    }
+
+    pub fn delete(&self, path: &str) -> Reply {
+        Self::reply(self.agent.delete(format!("{}{path}", self.base)).call())
+    }
+
+    pub fn send(&self, method: &str, path: &str, body: &str) -> Reply {
+        let url = format!("{}{path}", self.base);
+        let r = match method {
+            "POST" => self.agent.post(url).header("content-type", "application/json").send(body),
+            "PATCH" => self.agent.patch(url).header("content-type", "application/json").send(body),
+            "PUT" => self.agent.put(url).header("content-type", "application/json").send(body),
+            m => panic!("method {m}"),
+        };
+        Self::reply(r)
+    }
+
+    pub fn post(&self, path: &str, body: &Value) -> Reply {
+        self.send("POST", path, &body.to_string())
+    }
+
+    /// Polls a run until it is no longer running.
+    pub fn wait_run(&self, run_id: &str, timeout: Duration) -> Value {
+        let deadline = Instant::now() + timeout;
+        loop {
+            let r = self.get(&format!("/api/v1/runs/{run_id}"));
+            assert_eq!(r.status, 200, "{}", r.text);
+            let doc = r.json();
+            if doc["status"] != "running" {
+                return doc;
+            }
+            assert!(Instant::now() < deadline, "run {run_id} still running: {doc}");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
+    /// Sends SIGTERM and waits for the exit status.
+    pub fn terminate(mut self) -> i32 {
+        let pid = self.child.id().to_string();
+        let _ = Command::new("kill").args(["-TERM", &pid]).status();
+        let deadline = Instant::now() + Duration::from_secs(20);
+        loop {
+            if let Some(s) = self.child.try_wait().unwrap() {
+                return s.code().unwrap_or(-1);
+            }
+            if Instant::now() > deadline {
+                let _ = self.child.kill();
+                panic!("cranetwin did not stop on SIGTERM");
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    /// SIGKILL: no chance to flush anything.
+    pub fn kill(mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+
+    /// Log lines so far.
+    pub fn log_lines(&self) -> Vec<String> {
+        self.log.try_iter().collect()
+    }
+}
+
+impl Drop for Service {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}

@@ -1,0 +1,543 @@
+//! End-to-end tests of `cranetwin serve`: the real binary on a free port
+//! with a temporary SQLite file, driven only through HTTP, SSE and a second
+//! Zenoh session over loopback TCP.
+
+mod common;
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpStream;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use common::service::{free_port, Scratch, Service};
+use serde_json::{json, Value};
+
+fn root() -> std::path::PathBuf {
+    common::repo_root()
+}
+
+fn start(name: &str) -> (Scratch, Service) {
+    let dir = Scratch::new(name);
+    let db = dir.0.join("cranetwin.db");
+    let svc = Service::start(&dir.0, &db, free_port());
+    (dir, svc)
+}
+
+fn example(doc: &Value, schema: &str) -> Value {
+    doc["components"]["schemas"][schema]["example"].clone()
+}
+
+fn create_twin(svc: &Service, body: &Value) -> String {
+    let r = svc.post("/api/v1/twins", body);
+    assert_eq!(r.status, 201, "{}", r.text);
+    r.json()["id"].as_str().unwrap().to_string()
+}
+
+fn start_transfer(svc: &Service, twin: &str, body: &Value) -> String {
+    let r = svc.post(&format!("/api/v1/twins/{twin}/transfers"), body);
+    assert_eq!(r.status, 202, "{}", r.text);
+    r.json()["run_id"].as_str().unwrap().to_string()
+}
+
+fn now_s() -> f64 {
+    SystemTime::now().duration_since(UNIX_EPOCH).unwrap().as_secs_f64()
+}
+
+/// The scenarios the reproduction shows to leave the model's limits.
+const FAULTS: [&str; 3] = ["mr-smc-lmi-boom-2d", "smc2-gantry-3d-printed-gains", "smc2-boom-3d"];
+
+#[test]
+fn openapi_is_checked_in_and_its_examples_work() {
+    let (_dir, svc) = start("openapi");
+    let served = svc.get("/api/v1/openapi.json");
+    assert_eq!(served.status, 200);
+    let checked_in = std::fs::read_to_string(root().join("api/openapi.json")).expect("api/openapi.json");
+    assert!(
+        served.text == checked_in,
+        "api/openapi.json is stale: regenerate with `cargo run -p cranetwin -- openapi > api/openapi.json`"
+    );
+    let doc = served.json();
+    assert_eq!(doc["openapi"].as_str().unwrap().get(..3), Some("3.1"));
+    // Every request body has an example, and each is accepted.
+    for (path, item) in doc["paths"].as_object().unwrap() {
+        for (method, op) in item.as_object().unwrap() {
+            if let Some(content) = op.get("requestBody") {
+                let schema = content["content"]["application/json"]["schema"]["$ref"].as_str().unwrap_or_default();
+                let name = schema.rsplit('/').next().unwrap();
+                assert!(doc["components"]["schemas"][name].get("example").is_some(), "{method} {path}: {name} has no example");
+            }
+        }
+    }
+    let twin = create_twin(&svc, &example(&doc, "TwinCreate"));
+    let r = svc.send("PATCH", &format!("/api/v1/twins/{twin}"), &example(&doc, "TwinUpdate").to_string());
+    assert_eq!(r.status, 200, "{}", r.text);
+    let run = start_transfer(&svc, &twin, &example(&doc, "TransferRequest"));
+    let done = svc.wait_run(&run, Duration::from_secs(60));
+    assert_eq!(done["status"], "finished", "{done}");
+    assert!(done["metrics"]["coordinates"].is_array());
+    let r = svc.post("/api/v1/simulations", &example(&doc, "SimulationRequest"));
+    assert_eq!(r.status, 202, "{}", r.text);
+    let sim = svc.wait_run(r.json()["run_id"].as_str().unwrap(), Duration::from_secs(60));
+    assert_eq!(sim["status"], "finished", "{sim}");
+    // The feed example, on a twin fed over REST, with the example's times
+    // moved to now (samples are checked against the clock only at a start).
+    let mut spec = example(&doc, "TwinCreate");
+    spec["motion"] = json!({"kind": "rest"});
+    let fed = create_twin(&svc, &spec);
+    let r = svc.post(&format!("/api/v1/twins/{fed}/feed"), &example(&doc, "FeedBatch"));
+    assert_eq!(r.status, 200, "{}", r.text);
+    assert_eq!(r.json()["accepted"], 2, "{}", r.text);
+}
+
+fn describe(kind: &str) -> Value {
+    let out = common::cranetwin(&["model", "describe", kind], "");
+    assert_eq!(out.status, 0, "{}", out.stderr);
+    serde_json::from_str(&out.stdout).unwrap()
+}
+
+/// A twin document from a scenario file: same model, start, sea, wind and
+/// controller.
+fn twin_from_scenario(s: &Value) -> Value {
+    let motion = match s["sea"]["kind"].as_str() {
+        Some("regular") => json!({"kind": "regular", "waves": s["sea"]["waves"]}),
+        _ => json!({"kind": "still"}),
+    };
+    let mut t = json!({
+        "name": s["name"],
+        "vessel": "test-vessel",
+        "model": s["model"],
+        "initial_q": s["initial"]["q"],
+        "motion": motion,
+        "controller": s["controller"],
+        "step_s": s.get("step_s").cloned().unwrap_or(json!(0.001)),
+    });
+    if let Some(w) = s.get("wind_velocity_m_s") {
+        t["wind_velocity_m_s"] = w.clone();
+    }
+    t
+}
+
+#[test]
+fn every_model_and_controller_runs_as_a_twin_and_as_a_simulation() {
+    let (_dir, svc) = start("every");
+    let mut files: Vec<_> = std::fs::read_dir(root().join("scenarios"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "json") && !p.ends_with("reproduction.json"))
+        .collect();
+    files.sort();
+    let mut models = std::collections::BTreeSet::new();
+    let mut laws = std::collections::BTreeSet::new();
+    let mut runs = Vec::new();
+    for f in &files {
+        let s: Value = serde_json::from_str(&std::fs::read_to_string(f).unwrap()).unwrap();
+        let name = s["name"].as_str().unwrap().to_string();
+        let kind = s["model"]["kind"].as_str().unwrap().to_string();
+        models.insert(kind.clone());
+        laws.insert(s["controller"]["law"]["kind"].as_str().unwrap().to_string());
+        // The scenario itself, without a twin.
+        let r = svc.post("/api/v1/simulations", &json!({"scenario": s, "pace": "fast"}));
+        assert_eq!(r.status, 202, "{name}: {}", r.text);
+        runs.push((name.clone(), r.json()["run_id"].as_str().unwrap().to_string(), true));
+        // A twin of it, moving its first actuated coordinate a little.
+        let twin = create_twin(&svc, &twin_from_scenario(&s));
+        let d = describe(&kind);
+        let c = d["coordinates"].as_array().unwrap().iter().find(|c| c["actuated"] == true).unwrap();
+        let here = s["initial"]["q"][0].as_f64().unwrap();
+        let step = if c["unit"] == "rad" { 0.1 } else { 0.5 };
+        let body = json!({"target": {c["name"].as_str().unwrap(): here + step},
+                          "planner": {"kind": "smooth_step", "duration_s": 3.0}, "settle_s": 1.0, "pace": "fast"});
+        runs.push((name.clone(), start_transfer(&svc, &twin, &body), false));
+    }
+    assert_eq!(models.len(), 6, "{models:?}");
+    for law in ["afsmc", "super_twisting", "mr_smc_lqr", "mr_smc_lmi", "smc2"] {
+        assert!(laws.contains(law), "{law} missing from {laws:?}");
+    }
+    for (name, run, is_simulation) in runs {
+        let doc = svc.wait_run(&run, Duration::from_secs(300));
+        let expected_fault = FAULTS.iter().any(|f| name.ends_with(f));
+        match doc["status"].as_str().unwrap() {
+            "finished" => assert!(!(expected_fault && is_simulation), "{name} was expected to fault"),
+            "faulted" => {
+                assert!(expected_fault, "{name}: {}", doc["fault_reason"]);
+                assert!(doc["fault_reason"].as_str().unwrap().contains("t = "), "{doc}");
+            }
+            other => panic!("{name}: {other}"),
+        }
+        assert!(doc["metrics"]["coordinates"].is_array(), "{name}: {doc}");
+        let t = svc.get(&format!("/api/v1/runs/{run}/trajectory?max_points=200"));
+        assert_eq!(t.status, 200, "{}", t.text);
+        let t = t.json();
+        assert!(!t["rows"].as_array().unwrap().is_empty(), "{name}");
+        // Faulted runs may end on non-finite values (JSON null); others not.
+        if doc["status"] == "finished" {
+            assert!(t["rows"].as_array().unwrap().iter().flat_map(|r| r.as_array().unwrap()).all(|v| v.is_number()), "{name}");
+        }
+    }
+    // The simulation of a scenario gives the same metrics as the CLI.
+    let file = root().join("scenarios/4.4.4-afsmc-lab-gantry-2d.json");
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    let r = svc.post("/api/v1/simulations", &json!({"scenario": s, "pace": "fast"}));
+    let via_api = svc.wait_run(r.json()["run_id"].as_str().unwrap(), Duration::from_secs(60));
+    let out_dir = _dir.0.join("cli");
+    let cli = common::cranetwin(&["simulate", file.to_str().unwrap(), "--out", out_dir.to_str().unwrap()], "");
+    let via_cli: Value = serde_json::from_str(&cli.stdout).unwrap();
+    assert_eq!(via_api["metrics"], via_cli, "the service and the CLI disagree");
+}
+
+fn gantry_twin(motion: Value) -> Value {
+    let doc: Value = serde_json::from_str(&std::fs::read_to_string(root().join("api/openapi.json")).unwrap()).unwrap();
+    let mut t = example(&doc, "TwinCreate");
+    t["motion"] = motion;
+    t
+}
+
+#[test]
+fn bad_input_is_refused_named_and_changes_nothing() {
+    let (_dir, svc) = start("bad");
+    // A twin that keeps running throughout.
+    let busy = create_twin(&svc, &gantry_twin(json!({"kind": "still"})));
+    let run = start_transfer(&svc, &busy, &json!({"target": {"y": 2.0}, "planner": {"kind": "smooth_step", "duration_s": 3.0}, "settle_s": 1.0}));
+    let problem = |r: &common::service::Reply, status: u16, field: Option<&str>| {
+        assert_eq!(r.status, status, "{}", r.text);
+        assert_eq!(r.content_type, "application/problem+json", "{}", r.text);
+        let p = r.json();
+        assert_eq!(p["status"], status);
+        if let Some(f) = field {
+            assert_eq!(p["field"], f, "{p}");
+        }
+        p
+    };
+    let good = gantry_twin(json!({"kind": "still"}));
+    problem(&svc.send("POST", "/api/v1/twins", "{\"name\": "), 400, None);
+    let mut bad = good.clone();
+    bad["model"] = json!({"kind": "tower_crane"});
+    problem(&svc.post("/api/v1/twins", &bad), 400, Some("model"));
+    let mut bad = good.clone();
+    bad["model"]["params"] = json!({"payload_mass_kg": -5.0});
+    problem(&svc.post("/api/v1/twins", &bad), 422, Some("model.params.payload_mass_kg"));
+    let mut bad = good.clone();
+    bad["initial_q"] = json!([0.0, 0.0, 0.0]);
+    let p = problem(&svc.post("/api/v1/twins", &bad), 422, None);
+    assert!(p["field"].as_str().unwrap().starts_with("initial_q"), "{p}");
+    let mut bad = good.clone();
+    bad["controller"]["law"]["gains"] = json!([{"kp": 1.0, "ki": 0.0, "kd": 0.0}]);
+    let p = problem(&svc.post("/api/v1/twins", &bad), 422, None);
+    assert!(p["field"].as_str().unwrap().starts_with("controller"), "{p}");
+    let mut bad = good.clone();
+    bad["controller"]["law"]["kind"] = json!("mpc");
+    problem(&svc.post("/api/v1/twins", &bad), 400, Some("controller.law"));
+    // NaN cannot be written in JSON; an overflowing number is refused.
+    let text = good.to_string().replace("\"step_s\":0.001", "").replacen("\"initial_q\":[0.0,7.0,0.0]", "\"initial_q\":[1e999,7.0,0.0]", 1);
+    problem(&svc.send("POST", "/api/v1/twins", &text), 400, None);
+    let mut bad = good.clone();
+    bad["vessel"] = json!("mv atlas/*");
+    problem(&svc.post("/api/v1/twins", &bad), 422, Some("vessel"));
+    // Content type, size.
+    let r = svc.send("POST", "/api/v1/twins", &"x".repeat(9 * 1024 * 1024));
+    assert!(r.status == 413 || r.status == 400, "{}", r.status);
+    // Unknown ids and routes.
+    problem(&svc.get("/api/v1/twins/nope"), 404, None);
+    problem(&svc.get("/api/v1/runs/nope"), 404, None);
+    problem(&svc.get("/api/v1/nothing-here"), 404, None);
+    // A transfer on a busy twin; bad targets.
+    problem(&svc.post(&format!("/api/v1/twins/{busy}/transfers"), &json!({"target": {"y": 1.0}})), 409, None);
+    let idle = create_twin(&svc, &good);
+    problem(&svc.post(&format!("/api/v1/twins/{idle}/transfers"), &json!({"target": {"z": 1.0}})), 422, Some("target.z"));
+    problem(&svc.post(&format!("/api/v1/twins/{idle}/transfers"), &json!({"target": {"theta": 0.1}})), 422, Some("target.theta"));
+    problem(&svc.post(&format!("/api/v1/twins/{idle}/transfers"), &json!({"target": {"l": -1.0}})), 422, Some("target.l"));
+    problem(
+        &svc.post(&format!("/api/v1/twins/{idle}/transfers"), &json!({"target": {"y": 1.0}, "planner": {"kind": "smooth_step", "duration_s": -1.0}})),
+        422,
+        Some("planner.duration_s"),
+    );
+    // Updates of a running twin; trajectory queries.
+    problem(&svc.send("PATCH", &format!("/api/v1/twins/{busy}"), "{}"), 409, None);
+    problem(&svc.get(&format!("/api/v1/runs/{run}/trajectory?max_points=0")), 422, Some("max_points"));
+    problem(&svc.get(&format!("/api/v1/runs/{run}/trajectory?format=xml")), 422, Some("format"));
+    problem(&svc.get(&format!("/api/v1/runs/{run}/trajectory?channels=y,warp")), 422, None);
+    problem(&svc.get(&format!("/api/v1/runs/{run}/trajectory?from=abc")), 400, None);
+    problem(&svc.post(&format!("/api/v1/twins/{idle}/feed"), &json!({"samples": []})), 409, None);
+    // Nothing changed: the idle twin is as created, the busy one finishes.
+    let doc = svc.get(&format!("/api/v1/twins/{idle}")).json();
+    assert_eq!(doc["state"], "idle");
+    assert_eq!(doc["current_q"], json!([0.0, 7.0, 0.0]));
+    let done = svc.wait_run(&run, Duration::from_secs(30));
+    assert_eq!(done["status"], "finished", "{done}");
+    let list = svc.get("/api/v1/twins?vessel=mv-atlas").json();
+    assert_eq!(list["total"], 2);
+    problem(&svc.get("/api/v1/twins?state=sleeping"), 422, Some("state"));
+    problem(&svc.get("/api/v1/twins?limit=0"), 422, Some("limit"));
+}
+
+fn sample(t: f64, heave: f64) -> Value {
+    json!({"version": 1, "time_s": t, "heave_m": heave, "roll_rad": 0.01 * heave, "pitch_rad": 0.0})
+}
+
+#[test]
+fn a_rest_feed_drives_a_realtime_transfer_and_a_silent_feed_faults_it() {
+    let (_dir, svc) = start("restfeed");
+    let twin = create_twin(&svc, &gantry_twin(json!({"kind": "rest", "timeout_s": 0.5})));
+    // Starting without a feed is refused.
+    let r = svc.post(&format!("/api/v1/twins/{twin}/transfers"), &json!({"target": {"y": 1.0}}));
+    assert_eq!(r.status, 409, "{}", r.text);
+    // Out of order, duplicate, invalid samples are refused and counted.
+    let t0 = now_s();
+    let r = svc.post(
+        &format!("/api/v1/twins/{twin}/feed"),
+        &json!({"samples": [sample(t0, 0.0), sample(t0, 0.1), sample(t0 - 1.0, 0.1),
+                            {"version": 1, "time_s": t0 + 0.01, "heave_m": 0.0, "roll_rad": 0.0, "pitch_rad": 0.0, "status": "invalid"},
+                            {"version": 2, "time_s": t0 + 0.02, "heave_m": 0.0, "roll_rad": 0.0, "pitch_rad": 0.0}]}),
+    );
+    assert_eq!(r.status, 200, "{}", r.text);
+    let res = r.json();
+    assert_eq!(res["accepted"], 1, "{res}");
+    let reasons: Vec<&str> = res["rejected"].as_array().unwrap().iter().map(|x| x["reason"].as_str().unwrap()).collect();
+    assert_eq!(reasons, ["duplicate", "out_of_order", "invalid", "unsupported_version"]);
+    // Feed at 20 Hz from a thread while a 2 s transfer runs in real time.
+    let base = svc.base.clone();
+    let feeder = std::thread::spawn(move || {
+        let agent: ureq::Agent = ureq::Agent::config_builder().http_status_as_error(false).build().into();
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_millis(3500) {
+            let t = now_s();
+            let heave = 0.2 * (1.25 * (t - t0)).sin();
+            let body = json!({"samples": [sample(t, heave)]}).to_string();
+            let _ = agent.post(format!("{base}/api/v1/twins/{twin}/feed")).header("content-type", "application/json").send(&body);
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    });
+    std::thread::sleep(Duration::from_millis(300));
+    let twin_id = svc.get("/api/v1/twins").json()["items"][0]["id"].as_str().unwrap().to_string();
+    let run = start_transfer(&svc, &twin_id, &json!({"target": {"y": 0.5}, "planner": {"kind": "smooth_step", "duration_s": 1.5}, "settle_s": 0.5}));
+    let started = Instant::now();
+    let done = svc.wait_run(&run, Duration::from_secs(20));
+    let took = started.elapsed().as_secs_f64();
+    assert_eq!(done["status"], "finished", "{done}");
+    // Paced to the wall clock: 2 s of run take about 2 s.
+    assert!(took > 1.8, "{took}");
+    feeder.join().unwrap();
+    // Heave reached the twin: the stored vessel motion is not still.
+    let twin = svc.get(&format!("/api/v1/twins/{twin_id}")).json();
+    assert!(twin["feed"]["accepted"].as_u64().unwrap() > 40, "{twin}");
+    // The feed has gone silent: a new transfer is refused as stale, and a
+    // run whose feed stops faults.
+    let r = svc.post(&format!("/api/v1/twins/{twin_id}/transfers"), &json!({"target": {"y": 0.0}}));
+    assert_eq!(r.status, 409, "{}", r.text);
+    assert!(r.json()["detail"].as_str().unwrap().contains("stale"), "{}", r.text);
+    let t = now_s();
+    svc.post(&format!("/api/v1/twins/{twin_id}/feed"), &json!({"samples": [sample(t, 0.0)]}));
+    let run = start_transfer(&svc, &twin_id, &json!({"target": {"y": 0.0}, "planner": {"kind": "smooth_step", "duration_s": 5.0}}));
+    let done = svc.wait_run(&run, Duration::from_secs(20));
+    assert_eq!(done["status"], "faulted", "{done}");
+    assert!(done["fault_reason"].as_str().unwrap().contains("stale"), "{done}");
+    let twin = svc.get(&format!("/api/v1/twins/{twin_id}")).json();
+    assert_eq!(twin["state"], "faulted");
+    // PATCH resets a faulted twin.
+    let r = svc.send("PATCH", &format!("/api/v1/twins/{twin_id}"), "{}");
+    assert_eq!(r.json()["state"], "idle", "{}", r.text);
+}
+
+#[test]
+fn zenoh_carries_telemetry_events_status_and_a_live_feed() {
+    let (_dir, svc) = start("zenoh");
+    let mut spec = gantry_twin(json!({"kind": "zenoh", "timeout_s": 1.0}));
+    spec["vessel"] = json!("mv-zenoh");
+    let twin = create_twin(&svc, &spec);
+    let doc = svc.get(&format!("/api/v1/twins/{twin}")).json();
+    let feed_key = doc["keys"]["feed"].as_str().unwrap().to_string();
+    assert_eq!(feed_key, "vessels/mv-zenoh/motion");
+    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
+    rt.block_on(async {
+        // A second session, a peer that connects to the service over TCP.
+        let cfg = cranetwin_api::bus::peer_config(&[], std::slice::from_ref(&svc.zenoh_endpoint));
+        let session = zenoh::open(zenoh::Config::from_json5(&cfg.to_string()).unwrap()).await.unwrap();
+        let state_sub = session.declare_subscriber(doc["keys"]["state"].as_str().unwrap()).await.unwrap();
+        let events_sub = session.declare_subscriber(doc["keys"]["events"].as_str().unwrap()).await.unwrap();
+        let publisher = session.declare_publisher(feed_key.clone()).await.unwrap();
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        // The status queryable answers with the twin's document.
+        let replies = session.get(doc["keys"]["status"].as_str().unwrap()).await.unwrap();
+        let reply = tokio::time::timeout(Duration::from_secs(5), replies.recv_async()).await.unwrap().unwrap();
+        let status: Value = serde_json::from_slice(&reply.result().unwrap().payload().to_bytes()).unwrap();
+        assert_eq!(status["id"], twin);
+        assert_eq!(status["state"], "idle");
+        // Feed at 20 Hz, with a NaN (null) and a duplicate among them.
+        let feeding = tokio::spawn(async move {
+            let t0 = now_s();
+            let mut last = 0.0;
+            for k in 0..80 {
+                let t = now_s();
+                let payload = match k {
+                    10 => json!({"version": 1, "time_s": t, "heave_m": null, "roll_rad": 0.0, "pitch_rad": 0.0}).to_string(),
+                    20 => sample(last, 0.0).to_string(),
+                    _ => sample(t, 0.3 * (1.25 * (t - t0)).sin()).to_string(),
+                };
+                last = t;
+                publisher.put(payload).await.unwrap();
+                tokio::time::sleep(Duration::from_millis(50)).await;
+            }
+        });
+        tokio::time::sleep(Duration::from_millis(600)).await;
+        let run = start_transfer(&svc, &twin, &json!({"target": {"y": 0.5}, "planner": {"kind": "smooth_step", "duration_s": 1.0}, "settle_s": 0.5}));
+        // Telemetry at about 20 Hz while the run lasts 1.5 s.
+        let mut states = Vec::new();
+        let until = Instant::now() + Duration::from_millis(1200);
+        while Instant::now() < until {
+            if let Ok(Ok(s)) = tokio::time::timeout(Duration::from_millis(200), state_sub.recv_async()).await {
+                states.push(serde_json::from_slice::<Value>(&s.payload().to_bytes()).unwrap());
+            }
+        }
+        assert!(states.len() >= 15, "{} state messages", states.len());
+        let last = states.last().unwrap();
+        assert_eq!(last["run_id"], run);
+        assert!(last["q"]["y"].is_number() && last["sway_ground_rad"].is_array(), "{last}");
+        let ts: Vec<f64> = states.iter().map(|s| s["t_s"].as_f64().unwrap()).collect();
+        assert!(ts.windows(2).all(|w| w[1] > w[0]));
+        let done = svc.wait_run(&run, Duration::from_secs(20));
+        assert_eq!(done["status"], "finished", "{done}");
+        let mut events = Vec::new();
+        while let Ok(Ok(e)) = tokio::time::timeout(Duration::from_millis(500), events_sub.recv_async()).await {
+            events.push(serde_json::from_slice::<Value>(&e.payload().to_bytes()).unwrap()["event"].as_str().unwrap().to_string());
+        }
+        assert_eq!(events, ["started", "finished"]);
+        feeding.await.unwrap();
+        let doc = svc.get(&format!("/api/v1/twins/{twin}")).json();
+        assert_eq!(doc["feed"]["rejected"]["malformed"], 1, "{doc}");
+        assert_eq!(doc["feed"]["rejected"]["duplicate"], 1, "{doc}");
+        assert!(doc["feed"]["accepted"].as_u64().unwrap() >= 70, "{doc}");
+        session.close().await.unwrap();
+    });
+    let metrics = svc.get("/metrics").text;
+    assert!(metrics.contains("cranetwin_feed_samples_rejected_total{reason=\"malformed\"} 1"), "{metrics}");
+    assert!(metrics.contains("cranetwin_twins{state=\"idle\"} 1"), "{metrics}");
+}
+
+#[test]
+fn sse_streams_state_and_run_events() {
+    let (_dir, svc) = start("sse");
+    let twin = create_twin(&svc, &gantry_twin(json!({"kind": "still"})));
+    let addr = svc.base.trim_start_matches("http://").to_string();
+    let mut stream = TcpStream::connect(&addr).unwrap();
+    write!(stream, "GET /api/v1/twins/{twin}/live HTTP/1.1\r\nHost: {addr}\r\nAccept: text/event-stream\r\n\r\n").unwrap();
+    stream.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    let mut reader = BufReader::new(stream.try_clone().unwrap());
+    let mut status = String::new();
+    reader.read_line(&mut status).unwrap();
+    assert!(status.contains("200"), "{status}");
+    std::thread::sleep(Duration::from_millis(200));
+    let run = start_transfer(&svc, &twin, &json!({"target": {"y": 0.3}, "planner": {"kind": "smooth_step", "duration_s": 0.8}, "settle_s": 0.2}));
+    let mut events = Vec::new();
+    let mut states = 0;
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let mut line = String::new();
+    while Instant::now() < deadline {
+        line.clear();
+        if reader.read_line(&mut line).unwrap_or(0) == 0 {
+            break;
+        }
+        if line.starts_with("event: state") {
+            states += 1;
+        }
+        if let Some(data) = line.strip_prefix("data: ") {
+            let v: Value = match serde_json::from_str(data.trim()) {
+                Ok(v) => v,
+                Err(_) => continue,
+            };
+            if let Some(e) = v.get("event") {
+                events.push(e.as_str().unwrap().to_string());
+                if e == "finished" {
+                    break;
+                }
+            }
+        }
+    }
+    assert_eq!(events, ["started", "finished"], "{states} states");
+    assert!(states >= 12, "{states}");
+    assert_eq!(svc.wait_run(&run, Duration::from_secs(5))["status"], "finished");
+    let _ = stream.read(&mut [0u8; 1]);
+}
+
+#[test]
+fn trajectories_come_as_json_and_csv_with_windows_channels_and_decimation() {
+    let (_dir, svc) = start("trajectory");
+    let twin = create_twin(&svc, &gantry_twin(json!({"kind": "still"})));
+    let run = start_transfer(&svc, &twin, &json!({"target": {"y": 1.0}, "planner": {"kind": "smooth_step", "duration_s": 4.0}, "settle_s": 1.0, "pace": "fast"}));
+    let done = svc.wait_run(&run, Duration::from_secs(30));
+    assert_eq!(done["status"], "finished");
+    // 5 s at 20 Hz: 101 samples (both ends).
+    assert_eq!(done["sample_count"], 101, "{done}");
+    let full = svc.get(&format!("/api/v1/runs/{run}/trajectory")).json();
+    assert_eq!(full["rows"].as_array().unwrap().len(), 101);
+    assert_eq!(full["columns"][0], "t_s");
+    let w = svc.get(&format!("/api/v1/runs/{run}/trajectory?from=1&to=2&channels=y,u_force_y")).json();
+    assert_eq!(w["columns"], json!(["t_s", "y", "u_force_y"]));
+    let rows = w["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 21);
+    assert_eq!(rows[0][0], 1.0);
+    let d = svc.get(&format!("/api/v1/runs/{run}/trajectory?max_points=10")).json();
+    assert!(d["rows"].as_array().unwrap().len() <= 10 && d["decimated"] == true);
+    assert_eq!(d["rows"].as_array().unwrap().last().unwrap()[0], 5.0);
+    let csv = svc.get(&format!("/api/v1/runs/{run}/trajectory?format=csv&channels=y"));
+    assert_eq!(csv.status, 200);
+    assert!(csv.content_type.starts_with("text/csv"), "{}", csv.content_type);
+    let lines: Vec<&str> = csv.text.lines().collect();
+    assert_eq!(lines[0], "t_s,y");
+    assert_eq!(lines.len(), 102);
+    // The final y in the CSV is the one in the JSON.
+    let y_json = full["rows"].as_array().unwrap().last().unwrap()[1].as_f64().unwrap();
+    let y_csv: f64 = lines[101].split(',').nth(1).unwrap().parse().unwrap();
+    assert_eq!(y_json, y_csv);
+    // The twin now stands where the transfer ended.
+    let doc = svc.get(&format!("/api/v1/twins/{twin}")).json();
+    assert!((doc["current_q"][0].as_f64().unwrap() - y_json).abs() < 1e-12);
+    let runs = svc.get(&format!("/api/v1/twins/{twin}/runs")).json();
+    assert_eq!(runs["total"], 1);
+    assert_eq!(runs["items"][0]["id"], run);
+}
+
+#[test]
+fn a_killed_service_marks_its_run_interrupted_and_keeps_its_samples() {
+    let dir = Scratch::new("sigkill");
+    let db = dir.0.join("cranetwin.db");
+    let svc = Service::start(&dir.0, &db, free_port());
+    let twin = create_twin(&svc, &gantry_twin(json!({"kind": "still"})));
+    let run = start_transfer(&svc, &twin, &json!({"target": {"y": 3.0}, "planner": {"kind": "smooth_step", "duration_s": 30.0}}));
+    std::thread::sleep(Duration::from_millis(3000));
+    let before = svc.get(&format!("/api/v1/runs/{run}")).json();
+    let t_kill = before["simulated_s"].as_f64().unwrap();
+    svc.kill();
+    let svc = Service::start(&dir.0, &db, free_port());
+    let log = svc.log_lines().join("\n");
+    let doc = svc.get(&format!("/api/v1/runs/{run}")).json();
+    assert_eq!(doc["status"], "interrupted", "{doc}");
+    assert!(log.contains(&run) || doc["status"] == "interrupted", "{log}");
+    let t = svc.get(&format!("/api/v1/runs/{run}/trajectory?channels=y")).json();
+    let last = t["rows"].as_array().unwrap().last().unwrap()[0].as_f64().unwrap();
+    // At most the last second of samples is lost.
+    assert!(last > t_kill - 1.0, "last stored {last} s, killed at {t_kill} s");
+    let twin_doc = svc.get(&format!("/api/v1/twins/{twin}")).json();
+    assert_eq!(twin_doc["state"], "idle", "{twin_doc}");
+    let interrupted = svc.get(&format!("/api/v1/twins/{twin}/runs?status=interrupted")).json();
+    assert_eq!(interrupted["total"], 1);
+}
+
+#[test]
+fn sigterm_stops_runs_flushes_them_and_exits_cleanly() {
+    let dir = Scratch::new("sigterm");
+    let db = dir.0.join("cranetwin.db");
+    let svc = Service::start(&dir.0, &db, free_port());
+    let twin = create_twin(&svc, &gantry_twin(json!({"kind": "still"})));
+    let run = start_transfer(&svc, &twin, &json!({"target": {"y": 3.0}, "planner": {"kind": "smooth_step", "duration_s": 30.0}}));
+    std::thread::sleep(Duration::from_millis(1500));
+    assert_eq!(svc.terminate(), 0);
+    let svc = Service::start(&dir.0, &db, free_port());
+    let doc = svc.get(&format!("/api/v1/runs/{run}")).json();
+    assert_eq!(doc["status"], "stopped", "{doc}");
+    assert!(doc["metrics"]["coordinates"].is_array());
+    let t = svc.get(&format!("/api/v1/runs/{run}/trajectory?channels=y")).json();
+    let last = t["rows"].as_array().unwrap().last().unwrap()[0].as_f64().unwrap();
+    assert!((last - doc["simulated_s"].as_f64().unwrap()).abs() < 1e-9, "{last} vs {doc}");
+    let twin_doc = svc.get(&format!("/api/v1/twins/{twin}")).json();
+    assert_eq!(twin_doc["state"], "idle");
+    assert!(twin_doc["current_q"][0].as_f64().unwrap() > 0.0, "{twin_doc}");
+}

@@ -10,6 +10,11 @@ mod cli;
 mod model_cmd;
 mod reproduce;
 mod simulate;
+// The twin service's store; `serve` (the scheduler and REST layers) is its
+// user and lands next. Until then only its tests call it (and its
+// re-exported API is unused), hence the allow; remove it with `serve`.
+#[allow(dead_code, unused_imports)]
+mod store;
 
 use clap::Parser;
 

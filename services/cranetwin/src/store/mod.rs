@@ -1,0 +1,232 @@
+//! The store: twins, runs and their samples in SQLite (sqlx), laid out so
+//! that PostgreSQL can replace SQLite when one machine is outgrown.
+//!
+//! - [`Store`] is the database: a small connection pool, cheap to clone.
+//!   Request handlers call its async methods directly (create a twin, read
+//!   a run, fetch a trajectory).
+//! - [`Writer`] is the one task that owns the stepping path's writes:
+//!   samples, run start/finish and twin states, batched into one
+//!   transaction at most every 250 ms. Stepping threads talk to it through
+//!   a [`WriterHandle`] whose methods never block.
+//! - The schema is `migrations/` at the repository root, embedded in the
+//!   binary and applied by [`Store::open`].
+//!
+//! Concurrency: WAL mode lets readers (trajectory fetches) run beside the
+//! one writer. Every multi-statement write takes the write lock up front
+//! (`BEGIN IMMEDIATE`), so two writers wait for each other (busy timeout)
+//! instead of failing on a lock upgrade. State changes of a run that is
+//! being recorded should go through the writer (`run_finished`), so that
+//! they are ordered after its samples; a run ended directly through the
+//! `Store` simply takes no more samples.
+//!
+//! Decisions, and why:
+//! - Times are `BIGINT` Unix milliseconds (UTC), not RFC 3339 text: the
+//!   same type on SQLite and PostgreSQL, ordering and arithmetic without
+//!   date functions (which differ between the two), no parsing.
+//!   [`rfc3339_utc`] formats them for the API.
+//! - Deleting a twin keeps its runs (and samples) with `twin_id` NULL:
+//!   each run holds the snapshot of its configuration, so it remains a
+//!   complete record. A twin that is running or has a queued or running
+//!   run cannot be deleted (`Conflict`).
+//! - Samples are stored in chunks of rows, see `samples.rs` for the layout
+//!   and the figures behind it.
+//! - sqlx's `migrate!` embeds the files it saw at compile time: after
+//!   adding a migration, make sure the crate rebuilds (a `build.rs` with
+//!   `cargo:rerun-if-changed=../../migrations` does it for good).
+
+mod error;
+mod records;
+mod runs;
+mod samples;
+mod trajectory;
+mod twins;
+mod writer;
+
+pub mod bench;
+
+#[cfg(test)]
+mod testing;
+
+use std::path::Path;
+use std::time::Duration;
+
+use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
+use sqlx::{Sqlite, SqlitePool, Transaction};
+
+pub use error::StoreError;
+pub use records::{
+    now_ms, rfc3339_utc, NewRun, NewTwin, RunFilter, RunFinish, RunKind, RunRecord, RunStatus,
+    TwinFilter, TwinRecord, TwinState, TwinUpdate, MAX_NAME_LEN, MAX_PAGE,
+};
+pub use runs::INTERRUPTED_REASON;
+pub use trajectory::Trajectory;
+pub use writer::{Writer, WriterHandle, WriterStats, COMMIT_INTERVAL};
+
+/// The migrations in `migrations/` at the repository root, compiled in.
+/// sqlx records each applied version with its checksum: an applied
+/// migration must never be edited, only followed by a new one.
+static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("../../migrations");
+
+/// Connections in the pool. SQLite has one writer at a time; the others
+/// serve concurrent reads (trajectory fetches, listings). Four is plenty on
+/// a two-core machine and bounds the memory of per-connection page caches.
+const MAX_CONNECTIONS: u32 = 4;
+
+/// How long a statement waits for another connection's write lock before
+/// failing with "database is locked". The writer's commits take
+/// milliseconds; five seconds only runs out if something is wrong.
+const BUSY_TIMEOUT: Duration = Duration::from_secs(5);
+
+/// The database. Clone it freely: clones share one pool.
+#[derive(Clone, Debug)]
+pub struct Store {
+    pool: SqlitePool,
+}
+
+impl Store {
+    /// Opens (creating if missing) the SQLite file at `path` and applies the
+    /// pending migrations; opening an up-to-date file changes nothing.
+    ///
+    /// Connection settings, set on every pooled connection:
+    /// - `journal_mode=WAL`: readers do not block the writer nor it them,
+    ///   and a commit appends to the log instead of rewriting pages;
+    /// - `synchronous=NORMAL`: in WAL mode a power cut may lose the last
+    ///   commits but never corrupts the file; the writer's 250 ms batching
+    ///   already bounds what a crash may lose, and FULL would add an fsync
+    ///   per commit;
+    /// - `foreign_keys=ON`: SQLite leaves them off by default; the schema
+    ///   relies on them (samples cascade with their run, runs outlive
+    ///   their twin);
+    /// - a busy timeout (see [`BUSY_TIMEOUT`]).
+    pub async fn open(path: &Path) -> Result<Store, StoreError> {
+        let options = SqliteConnectOptions::new()
+            .filename(path)
+            .create_if_missing(true)
+            .journal_mode(SqliteJournalMode::Wal)
+            .synchronous(SqliteSynchronous::Normal)
+            .foreign_keys(true)
+            .busy_timeout(BUSY_TIMEOUT);
+        let pool = SqlitePoolOptions::new()
+            .max_connections(MAX_CONNECTIONS)
+            .connect_with(options)
+            .await?;
+        MIGRATOR.run(&pool).await?;
+        Ok(Store { pool })
+    }
+
+    /// The pool, for health checks (`/readyz`) and tests.
+    pub fn pool(&self) -> &SqlitePool {
+        &self.pool
+    }
+
+    /// Closes every connection (waiting for the ones in use). Later calls
+    /// on any clone fail with a pool-closed database error.
+    pub async fn close(&self) {
+        self.pool.close().await;
+    }
+
+    /// A transaction that holds the write lock from its first statement.
+    /// SQLite's plain `BEGIN` defers the lock to the first write; if another
+    /// connection commits in between, the upgrade fails at once with
+    /// SQLITE_BUSY instead of waiting. (On PostgreSQL this is plain `BEGIN`.)
+    pub(crate) async fn begin_write(&self) -> Result<Transaction<'static, Sqlite>, StoreError> {
+        Ok(self.pool.begin_with("BEGIN IMMEDIATE").await?)
+    }
+}
+
+/// A fresh random id (UUID v4, hyphenated): unique across nodes without
+/// coordination, and a valid Zenoh key chunk.
+pub fn new_id() -> String {
+    uuid::Uuid::new_v4().to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::testing::TempDb;
+    use super::*;
+
+    #[tokio::test]
+    async fn migrations_apply_on_a_fresh_file_and_reopen_is_idempotent() {
+        let db = TempDb::new("reopen");
+        assert!(!db.path().exists());
+        let store = Store::open(db.path()).await.unwrap();
+        assert!(db.path().exists());
+        let tables: Vec<String> = sqlx::query_scalar(
+            "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE '\\_%' ESCAPE '\\' ORDER BY name",
+        )
+        .fetch_all(store.pool())
+        .await
+        .unwrap();
+        assert_eq!(tables, ["runs", "sample_chunks", "twins"]);
+        let applied: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM _sqlx_migrations")
+            .fetch_one(store.pool())
+            .await
+            .unwrap();
+        assert_eq!(applied as usize, MIGRATOR.iter().count());
+
+        store
+            .insert_twin(&testing::new_twin("t1", "mv-a"))
+            .await
+            .unwrap();
+        store.close().await;
+
+        // Re-open: nothing re-applied, data still there.
+        let store = Store::open(db.path()).await.unwrap();
+        let again: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM _sqlx_migrations")
+            .fetch_one(store.pool())
+            .await
+            .unwrap();
+        assert_eq!(again, applied);
+        assert_eq!(store.get_twin("t1").await.unwrap().vessel, "mv-a");
+    }
+
+    #[tokio::test]
+    async fn connections_use_wal_normal_sync_and_foreign_keys() {
+        let db = TempDb::new("pragmas");
+        let store = Store::open(db.path()).await.unwrap();
+        // Ask several pooled connections, not just the first one.
+        let mut conns = Vec::new();
+        for _ in 0..3 {
+            conns.push(store.pool().acquire().await.unwrap());
+        }
+        for conn in &mut conns {
+            let mode: String = sqlx::query_scalar("PRAGMA journal_mode")
+                .fetch_one(&mut **conn)
+                .await
+                .unwrap();
+            assert_eq!(mode, "wal");
+            let sync: i64 = sqlx::query_scalar("PRAGMA synchronous")
+                .fetch_one(&mut **conn)
+                .await
+                .unwrap();
+            assert_eq!(sync, 1, "NORMAL");
+            let fk: i64 = sqlx::query_scalar("PRAGMA foreign_keys")
+                .fetch_one(&mut **conn)
+                .await
+                .unwrap();
+            assert_eq!(fk, 1);
+        }
+    }
+
+    #[tokio::test]
+    async fn open_fails_cleanly_on_a_file_that_is_not_a_database() {
+        let db = TempDb::new("garbage");
+        std::fs::write(
+            db.path(),
+            b"this is not sqlite, just some text that is long enough",
+        )
+        .unwrap();
+        let err = Store::open(db.path()).await.unwrap_err();
+        assert!(
+            matches!(err, StoreError::Database(_) | StoreError::Migrate(_)),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn new_ids_are_key_chunks() {
+        let id = new_id();
+        assert!(cranetwin_api::bus::is_key_chunk(&id), "{id}");
+        assert_ne!(id, new_id());
+    }
+}

@@ -1,0 +1,607 @@
+//! Fetching a run's samples: a time window, a choice of channels, and
+//! decimation to a number of points; as a [`Trajectory`] that serialises
+//! to JSON or writes CSV.
+//!
+//! Decimation is a plain stride over the rows of the window, keeping the
+//! last one: with `n` rows in the window and at most `m` wanted (`m ≥ 2`,
+//! `n > m`), keep rows `0, k, 2k, …` with `k = ⌈(n−1)/(m−1)⌉`, plus row
+//! `n−1`. That is at most `m` rows (`⌊(n−1)/k⌋ ≤ m−1`, and when `k` does
+//! not divide `n−1` strictly less, leaving room for the last row), always
+//! the first and last of the window, evenly spaced in time at a fixed
+//! sample rate, and every value is a recorded one (no averaging), so a
+//! decimated row can be looked up in the full trajectory. It can miss a
+//! short peak between kept rows; a client that needs extremes fetches the
+//! window in full. With `m = 1` only the last row is kept.
+
+use std::fmt::Write as _;
+use std::io;
+
+use serde::ser::{SerializeSeq, SerializeStruct};
+use serde::{Serialize, Serializer};
+
+use super::records::parse_columns_json;
+use super::samples::value_at;
+use super::{Store, StoreError};
+
+/// Samples of one run: `columns` names the values of each row (`t_s`
+/// first), `data` holds the rows one after another.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    pub columns: Vec<String>,
+    /// Row-major, `columns.len()` values per row.
+    pub data: Vec<f64>,
+    /// Whether rows of the window were left out to respect `max_points`.
+    pub decimated: bool,
+    /// Rows in the requested window before decimation.
+    pub total_in_window: usize,
+}
+
+impl Trajectory {
+    pub fn width(&self) -> usize {
+        self.columns.len()
+    }
+
+    /// Rows returned.
+    pub fn len(&self) -> usize {
+        if self.columns.is_empty() {
+            0
+        } else {
+            self.data.len() / self.columns.len()
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.data.is_empty()
+    }
+
+    pub fn rows(&self) -> std::slice::ChunksExact<'_, f64> {
+        self.data.chunks_exact(self.width().max(1))
+    }
+
+    /// Writes the trajectory as CSV: a header of column names, then one
+    /// line per row. Values are written with Rust's `{:?}` for f64, which
+    /// like `{}` gives the shortest text that parses back to the same bits,
+    /// but switches to exponent notation for very small or large values
+    /// (`1e-7`, not `0.0000001`; `1e300`, not 301 digits). Non-finite
+    /// values come out as `NaN`, `inf`, `-inf`. Column names never need
+    /// quoting (the store refuses names with commas or quotes). Writes a
+    /// line at a time, so `w` may be a socket or a channel-backed body.
+    pub fn write_csv<W: io::Write>(&self, mut w: W) -> io::Result<()> {
+        let mut line = self.columns.join(",");
+        line.push('\n');
+        w.write_all(line.as_bytes())?;
+        for row in self.rows() {
+            line.clear();
+            for (i, v) in row.iter().enumerate() {
+                if i > 0 {
+                    line.push(',');
+                }
+                // Writing into a String cannot fail.
+                let _ = write!(line, "{v:?}");
+            }
+            line.push('\n');
+            w.write_all(line.as_bytes())?;
+        }
+        w.flush()
+    }
+}
+
+/// `{"columns": [...], "rows": [[...], ...], "decimated": b,
+/// "total_in_window": n}`, rows streamed from `data` (no nested vectors
+/// built). serde_json writes non-finite values as `null`.
+impl Serialize for Trajectory {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        struct Rows<'a>(&'a Trajectory);
+        impl Serialize for Rows<'_> {
+            fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+                let mut seq = serializer.serialize_seq(Some(self.0.len()))?;
+                for row in self.0.rows() {
+                    seq.serialize_element(row)?;
+                }
+                seq.end()
+            }
+        }
+        let mut s = serializer.serialize_struct("Trajectory", 4)?;
+        s.serialize_field("columns", &self.columns)?;
+        s.serialize_field("rows", &Rows(self))?;
+        s.serialize_field("decimated", &self.decimated)?;
+        s.serialize_field("total_in_window", &self.total_in_window)?;
+        s.end()
+    }
+}
+
+/// A chunk as the window query returns it.
+#[derive(sqlx::FromRow)]
+struct ChunkRow {
+    t_first_s: f64,
+    t_last_s: f64,
+    row_count: i64,
+    data: Vec<u8>,
+}
+
+impl Store {
+    /// The samples of run `run_id` with `from_s ≤ t_s ≤ to_s` (either bound
+    /// optional), the channels named in `channels` (all if `None`; `t_s` is
+    /// always included, first; order as given, repeats ignored), and at
+    /// most `max_points` rows (module docs: stride decimation).
+    ///
+    /// Reads only the chunks that overlap the window (found from the
+    /// index), and decodes only the selected rows and channels. A run with
+    /// no samples in the window gives an empty trajectory, not an error.
+    pub async fn trajectory(
+        &self,
+        run_id: &str,
+        from_s: Option<f64>,
+        to_s: Option<f64>,
+        channels: Option<&[String]>,
+        max_points: Option<usize>,
+    ) -> Result<Trajectory, StoreError> {
+        for (field, bound) in [("from", from_s), ("to", to_s)] {
+            if let Some(t) = bound {
+                if !t.is_finite() {
+                    return Err(StoreError::invalid(field, format!("{t} is not a time")));
+                }
+            }
+        }
+        if let (Some(a), Some(b)) = (from_s, to_s) {
+            if a > b {
+                return Err(StoreError::invalid(
+                    "to",
+                    format!("{b} is before from = {a}"),
+                ));
+            }
+        }
+        if max_points == Some(0) {
+            return Err(StoreError::invalid("max_points", "must be at least 1"));
+        }
+
+        let mut conn = self.pool.acquire().await?;
+        let columns_json: Option<String> =
+            sqlx::query_scalar("SELECT columns_json FROM runs WHERE id = ?")
+                .bind(run_id)
+                .fetch_optional(&mut *conn)
+                .await?;
+        let columns_json = columns_json.ok_or_else(|| StoreError::not_found("run", run_id))?;
+        let all_columns = parse_columns_json(&columns_json, run_id)?;
+        let width = all_columns.len();
+        let pick = pick_channels(&all_columns, channels)?;
+
+        let mut qb = sqlx::QueryBuilder::new(
+            "SELECT t_first_s, t_last_s, row_count, data FROM sample_chunks WHERE run_id = ",
+        );
+        qb.push_bind(run_id);
+        if let Some(from) = from_s {
+            qb.push(" AND t_last_s >= ").push_bind(from);
+        }
+        if let Some(to) = to_s {
+            qb.push(" AND t_first_s <= ").push_bind(to);
+        }
+        qb.push(" ORDER BY seq");
+        let chunks: Vec<ChunkRow> = qb.build_query_as().fetch_all(&mut *conn).await?;
+        drop(conn);
+
+        // Pass 1: the window's rows in each chunk, as [first, end) ranges.
+        let from = from_s.unwrap_or(f64::NEG_INFINITY);
+        let to = to_s.unwrap_or(f64::INFINITY);
+        let mut ranges: Vec<(usize, usize, usize)> = Vec::with_capacity(chunks.len());
+        let mut n = 0usize;
+        for (ci, c) in chunks.iter().enumerate() {
+            let rows = usize::try_from(c.row_count).unwrap_or(0);
+            if rows == 0 || c.data.len() != rows * width * 8 {
+                return Err(StoreError::Corrupt(format!(
+                    "run '{run_id}': a chunk of {} bytes for {} rows of {width}",
+                    c.data.len(),
+                    c.row_count
+                )));
+            }
+            let (first, end) = if c.t_first_s >= from && c.t_last_s <= to {
+                (0, rows)
+            } else {
+                let t = |r: usize| value_at(&c.data, r * width);
+                let first = (0..rows).find(|&r| t(r) >= from).unwrap_or(rows);
+                let end = (first..rows).find(|&r| t(r) > to).unwrap_or(rows);
+                (first, end)
+            };
+            if end > first {
+                ranges.push((ci, first, end));
+                n += end - first;
+            }
+        }
+
+        // Pass 2: copy the kept rows' picked values.
+        let keep = Stride::new(n, max_points);
+        let mut data = Vec::with_capacity(keep.count() * pick.len());
+        let mut i = 0usize; // row index within the window
+        for &(ci, first, end) in &ranges {
+            let blob = &chunks[ci].data;
+            for r in first..end {
+                if keep.keeps(i) {
+                    let base = r * width;
+                    data.extend(pick.iter().map(|&c| value_at(blob, base + c)));
+                }
+                i += 1;
+            }
+        }
+        Ok(Trajectory {
+            columns: pick.iter().map(|&c| all_columns[c].clone()).collect(),
+            data,
+            decimated: keep.k > 1 || keep.only_last,
+            total_in_window: n,
+        })
+    }
+}
+
+/// Column indices for `channels`: `t_s` (index 0) first, then the named
+/// ones in the order given, each once.
+fn pick_channels(
+    columns: &[String],
+    channels: Option<&[String]>,
+) -> Result<Vec<usize>, StoreError> {
+    let Some(names) = channels else {
+        return Ok((0..columns.len()).collect());
+    };
+    let mut pick = vec![0];
+    for name in names {
+        let Some(c) = columns.iter().position(|col| col == name) else {
+            return Err(StoreError::invalid(
+                "channels",
+                format!(
+                    "unknown channel '{name}' (this run records {})",
+                    columns.join(", ")
+                ),
+            ));
+        };
+        if !pick.contains(&c) {
+            pick.push(c);
+        }
+    }
+    Ok(pick)
+}
+
+/// Which rows of an `n`-row window decimation keeps (module docs).
+#[derive(Debug, Clone, Copy)]
+struct Stride {
+    n: usize,
+    k: usize,
+    only_last: bool,
+}
+
+impl Stride {
+    fn new(n: usize, max_points: Option<usize>) -> Stride {
+        match max_points {
+            Some(m) if n > m && m == 1 => Stride {
+                n,
+                k: n,
+                only_last: true,
+            },
+            Some(m) if n > m => Stride {
+                n,
+                k: (n - 1).div_ceil(m - 1),
+                only_last: false,
+            },
+            _ => Stride {
+                n,
+                k: 1,
+                only_last: false,
+            },
+        }
+    }
+
+    fn keeps(&self, i: usize) -> bool {
+        if self.only_last {
+            i + 1 == self.n
+        } else {
+            i.is_multiple_of(self.k) || i + 1 == self.n
+        }
+    }
+
+    fn count(&self) -> usize {
+        if self.n == 0 {
+            0
+        } else if self.only_last {
+            1
+        } else {
+            let strided = (self.n - 1) / self.k + 1;
+            strided + usize::from(!(self.n - 1).is_multiple_of(self.k))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testing::{new_run, rows, TempDb};
+    use super::super::{RunStatus, Writer};
+    use super::*;
+
+    #[test]
+    fn stride_keeps_at_most_m_rows_with_first_and_last() {
+        for n in 0..200 {
+            for m in 1..60 {
+                let s = Stride::new(n, Some(m));
+                let kept: Vec<usize> = (0..n).filter(|&i| s.keeps(i)).collect();
+                assert_eq!(kept.len(), s.count(), "n={n} m={m}");
+                assert!(kept.len() <= m, "n={n} m={m}: {}", kept.len());
+                if n > 0 {
+                    assert_eq!(kept.last(), Some(&(n - 1)), "n={n} m={m}");
+                    if m >= 2 {
+                        assert_eq!(kept[0], 0);
+                    }
+                }
+                if n <= m {
+                    assert_eq!(kept.len(), n, "no decimation needed");
+                }
+                // Evenly spaced apart from the final row.
+                let gaps: Vec<usize> = kept.windows(2).map(|w| w[1] - w[0]).collect();
+                if gaps.len() > 1 {
+                    assert!(gaps[..gaps.len() - 1].iter().all(|&g| g == s.k));
+                }
+            }
+        }
+        // The target case: 72,000 rows to 2,000 points.
+        let s = Stride::new(72_000, Some(2000));
+        assert_eq!(s.k, 37);
+        assert_eq!(s.count(), 1947);
+    }
+
+    /// A run of `n` rows × `width` written through the writer in appends
+    /// of `per_append` rows, flushed.
+    async fn recorded_run(store: &Store, id: &str, n: usize, width: usize, per_append: usize) {
+        let writer = Writer::spawn(store.clone());
+        writer
+            .run_started(new_run(id, None, width, RunStatus::Running))
+            .unwrap();
+        let mut i = 0;
+        while i < n {
+            let k = per_append.min(n - i);
+            writer.append_samples(id, rows(i, k, width)).unwrap();
+            i += k;
+            if i % (per_append * 7) == 0 {
+                writer.flush().await.unwrap(); // several chunks
+            }
+        }
+        writer.shutdown().await.unwrap();
+        assert_eq!(
+            writer.stats().appends_rejected,
+            0,
+            "{:?}",
+            writer.last_error()
+        );
+    }
+
+    #[tokio::test]
+    async fn full_window_and_channel_selection() {
+        let db = TempDb::new("traj-window");
+        let store = Store::open(db.path()).await.unwrap();
+        recorded_run(&store, "r", 500, 5, 9).await;
+        let chunks: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM sample_chunks")
+            .fetch_one(store.pool())
+            .await
+            .unwrap();
+        assert!(chunks > 3, "{chunks} chunks");
+
+        let all = store.trajectory("r", None, None, None, None).await.unwrap();
+        assert_eq!(all.columns, ["t_s", "c1", "c2", "c3", "c4"]);
+        assert_eq!(all.data, rows(0, 500, 5));
+        assert_eq!(
+            (all.len(), all.total_in_window, all.decimated),
+            (500, 500, false)
+        );
+
+        // Window [2.0, 3.0] s at 20 Hz: rows 40..=60, bounds included,
+        // crossing chunk boundaries.
+        let w = store
+            .trajectory("r", Some(2.0), Some(3.0), None, None)
+            .await
+            .unwrap();
+        assert_eq!(w.data, rows(40, 21, 5));
+        assert_eq!(w.total_in_window, 21);
+        // Open-ended windows and windows between samples.
+        let tail = store
+            .trajectory("r", Some(24.0), None, None, None)
+            .await
+            .unwrap();
+        assert_eq!(tail.data, rows(480, 20, 5));
+        let head = store
+            .trajectory("r", None, Some(0.12), None, None)
+            .await
+            .unwrap();
+        assert_eq!(head.data, rows(0, 3, 5));
+        let gap = store
+            .trajectory("r", Some(1.01), Some(1.04), None, None)
+            .await
+            .unwrap();
+        assert!(gap.is_empty());
+        assert_eq!(gap.total_in_window, 0);
+        let after = store
+            .trajectory("r", Some(100.0), None, None, None)
+            .await
+            .unwrap();
+        assert!(after.is_empty());
+
+        // Channels: t_s first whatever is asked, in the order asked.
+        let ch: Vec<String> = vec!["c3".into(), "c1".into(), "t_s".into(), "c3".into()];
+        let sel = store
+            .trajectory("r", Some(1.0), Some(1.1), Some(&ch), None)
+            .await
+            .unwrap();
+        assert_eq!(sel.columns, ["t_s", "c3", "c1"]);
+        assert_eq!(
+            sel.data,
+            [1.0, 20003.0, 20001.0, 1.05, 21003.0, 21001.0, 1.1, 22003.0, 22001.0]
+        );
+        let only_t = store
+            .trajectory("r", None, None, Some(&[]), Some(3))
+            .await
+            .unwrap();
+        assert_eq!(only_t.columns, ["t_s"]);
+        assert_eq!(only_t.data, [0.0, 12.5, 24.95]);
+    }
+
+    #[tokio::test]
+    async fn decimation_keeps_recorded_rows_and_the_last_one() {
+        let db = TempDb::new("traj-decimate");
+        let store = Store::open(db.path()).await.unwrap();
+        recorded_run(&store, "r", 1000, 3, 13).await;
+        let full = store.trajectory("r", None, None, None, None).await.unwrap();
+        for m in [1usize, 2, 3, 7, 100, 999, 1000, 5000] {
+            let d = store
+                .trajectory("r", None, None, None, Some(m))
+                .await
+                .unwrap();
+            assert!(d.len() <= m, "m={m}");
+            assert_eq!(d.decimated, m < 1000, "m={m}");
+            assert_eq!(d.total_in_window, 1000);
+            assert_eq!(d.rows().last(), full.rows().last(), "m={m}: last row kept");
+            // Every kept row is a recorded row (row i has t = i/20).
+            for row in d.rows() {
+                let i = (row[0] * 20.0).round() as usize;
+                assert_eq!(row, &rows(i, 1, 3)[..], "m={m}");
+            }
+        }
+        let d = store
+            .trajectory("r", None, None, None, Some(100))
+            .await
+            .unwrap();
+        // k = ceil(999/99) = 11: rows 0, 11, ..., 990, then 999.
+        let expect: Vec<usize> = (0..1000).step_by(11).chain([999]).collect();
+        let got: Vec<usize> = d.rows().map(|r| (r[0] * 20.0).round() as usize).collect();
+        assert_eq!(got, expect);
+
+        // Decimation applies to the window, not the run.
+        let w = store
+            .trajectory("r", Some(10.0), Some(20.0), None, Some(21))
+            .await
+            .unwrap();
+        assert_eq!(w.total_in_window, 201);
+        let got: Vec<usize> = w.rows().map(|r| (r[0] * 20.0).round() as usize).collect();
+        assert_eq!(got, (200..=400).step_by(10).collect::<Vec<_>>());
+    }
+
+    #[tokio::test]
+    async fn bad_trajectory_requests_name_the_field() {
+        let db = TempDb::new("traj-bad");
+        let store = Store::open(db.path()).await.unwrap();
+        recorded_run(&store, "r", 10, 3, 10).await;
+        let field = |r: Result<Trajectory, StoreError>| match r {
+            Err(StoreError::Invalid { field, reason }) => (field, reason),
+            other => panic!("{other:?}"),
+        };
+        let unknown: Vec<String> = vec!["c1".into(), "sway_rad".into()];
+        let (f, reason) = field(
+            store
+                .trajectory("r", None, None, Some(&unknown), None)
+                .await,
+        );
+        assert_eq!(f, "channels");
+        assert!(reason.contains("'sway_rad'"), "{reason}");
+        assert_eq!(
+            field(
+                store
+                    .trajectory("r", Some(f64::NAN), None, None, None)
+                    .await
+            )
+            .0,
+            "from"
+        );
+        assert_eq!(
+            field(
+                store
+                    .trajectory("r", None, Some(f64::INFINITY), None, None)
+                    .await
+            )
+            .0,
+            "to"
+        );
+        assert_eq!(
+            field(
+                store
+                    .trajectory("r", Some(2.0), Some(1.0), None, None)
+                    .await
+            )
+            .0,
+            "to"
+        );
+        assert_eq!(
+            field(store.trajectory("r", None, None, None, Some(0)).await).0,
+            "max_points"
+        );
+        assert!(matches!(
+            store.trajectory("nope", None, None, None, None).await,
+            Err(StoreError::NotFound { what: "run", .. })
+        ));
+        // A run with no samples yet: empty, not an error.
+        store
+            .insert_run(&new_run("empty", None, 3, RunStatus::Running))
+            .await
+            .unwrap();
+        let e = store
+            .trajectory("empty", None, None, None, Some(5))
+            .await
+            .unwrap();
+        assert!(e.is_empty() && !e.decimated && e.total_in_window == 0);
+    }
+
+    #[test]
+    fn csv_round_trips_every_value() {
+        let t = Trajectory {
+            columns: vec!["t_s".into(), "x_m".into(), "theta_rad".into()],
+            data: vec![
+                0.0,
+                1.0,
+                -0.0, //
+                0.05,
+                0.1,
+                1e-7, //
+                0.1,
+                1e300,
+                f64::NAN, //
+                0.15,
+                -2.5e-310,
+                f64::NEG_INFINITY,
+            ],
+            decimated: false,
+            total_in_window: 4,
+        };
+        let mut out = Vec::new();
+        t.write_csv(&mut out).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some("t_s,x_m,theta_rad"));
+        assert_eq!(lines.clone().nth(1), Some("0.05,0.1,1e-7"));
+        let parsed: Vec<f64> = lines
+            .flat_map(|l| {
+                l.split(',')
+                    .map(|v| v.parse::<f64>().unwrap())
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        assert_eq!(parsed.len(), t.data.len());
+        for (a, b) in parsed.iter().zip(&t.data) {
+            assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                "{a} vs {b}"
+            );
+        }
+        assert!(text.ends_with('\n'));
+    }
+
+    #[test]
+    fn json_has_rows_as_arrays() {
+        let t = Trajectory {
+            columns: vec!["t_s".into(), "x_m".into()],
+            data: vec![0.0, 1.5, 0.05, f64::NAN],
+            decimated: true,
+            total_in_window: 9,
+        };
+        let v = serde_json::to_value(&t).unwrap();
+        assert_eq!(
+            v,
+            serde_json::json!({
+                "columns": ["t_s", "x_m"],
+                "rows": [[0.0, 1.5], [0.05, null]],
+                "decimated": true,
+                "total_in_window": 9
+            })
+        );
+    }
+}

@@ -1,6 +1,7 @@
 //! `cranetwin`: digital twins of cranes on moving vessels.
 //!
-//! Today the binary inspects plants (`model eval`, `model linearize`,
+//! The binary runs the twin service (`serve`, with `openapi` printing its
+//! OpenAPI document), inspects plants (`model eval`, `model linearize`,
 //! `model describe`), runs scenario files (`simulate`), reproduces the
 //! thesis's results (`reproduce`) and benchmarks the dynamics engine
 //! (`bench engine`).

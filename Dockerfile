@@ -1,0 +1,36 @@
+# The image docker-compose.yml runs: the `cranetwin` service and the
+# `motion-feed` emulator, built from this workspace.
+#
+#   docker build -t cranetwin:local .
+#
+# Two stages: a Rust toolchain builds the release binaries (sqlx's SQLite
+# is compiled in, so the runtime needs no libsqlite3); a slim Debian of the
+# same release runs them (same glibc), as an unprivileged user.
+
+# The toolchain must be at least the newest rust-version among the locked
+# dependencies (1.89 at the time of writing); 1.95 is what CI uses.
+ARG RUST_VERSION=1.95
+ARG DEBIAN_RELEASE=trixie
+
+FROM rust:${RUST_VERSION}-slim-${DEBIAN_RELEASE} AS build
+WORKDIR /src
+COPY . .
+# The registry and target caches persist between builds (BuildKit); the
+# binaries are copied out of the target cache, which is not in the layer.
+RUN --mount=type=cache,target=/usr/local/cargo/registry \
+    --mount=type=cache,target=/src/target \
+    cargo build --release --locked -p cranetwin -p motion-feed \
+    && mkdir -p /out \
+    && cp target/release/cranetwin target/release/motion-feed /out/
+
+FROM debian:${DEBIAN_RELEASE}-slim AS runtime
+RUN useradd --system --uid 10001 --user-group --home-dir /data --shell /usr/sbin/nologin cranetwin \
+    && mkdir -p /data /config \
+    && chown cranetwin:cranetwin /data
+COPY --from=build /out/cranetwin /out/motion-feed /usr/local/bin/
+USER cranetwin
+WORKDIR /data
+# The store (cranetwin.db and its WAL) lives here; compose mounts a volume.
+VOLUME /data
+EXPOSE 8080
+CMD ["cranetwin", "serve", "--listen", "0.0.0.0:8080", "--db", "/data/cranetwin.db"]

@@ -4,11 +4,15 @@
 //! Pacing: a tokio interval at the sample period with
 //! [`MissedTickBehavior::Skip`]. A motion reference unit samples on its own
 //! fixed clock; when this process is held up (a loaded CI machine) the
-//! samples it could not send are lost, and the next one goes out on the
-//! original grid. `Burst` would instead send the missed ticks back to back
-//! with nearly equal times (which the service would have to reject as
-//! near-duplicates, and whose rates it would estimate badly); `Delay` would
-//! shift the grid and so drift from `rate_hz` after every stall.
+//! samples it could not send are lost: the overdue tick fires once, late
+//! (and is stamped when it goes out, so its pose and time agree), and the
+//! ticks after it return to the original grid, so the long-run rate stays
+//! `rate_hz`. `Burst` would instead send every missed tick back to back
+//! with nearly equal times, a burst of stale samples; `Delay` would shift
+//! the grid after every stall and so drift below `rate_hz`. (tokio counts a
+//! tick less than 5 ms late as on time and keeps the grid, so at rates
+//! above about 200 Hz two samples can come closer than one period; the
+//! exit summary gives the achieved rate.)
 //!
 //! Times: `time_s` is the wall clock (`SystemTime`, s since the Unix
 //! epoch) read when the sample is made, as an MRU stamps its samples. The

@@ -429,6 +429,11 @@ fn main() -> Result<()> {
         (None, None) => unreachable!("clap requires --vessel or --key"),
     };
     zenoh::key_expr::KeyExpr::try_from(key.as_str()).map_err(|e| anyhow!("--key {key:?}: {e}"))?;
+    if key.contains(['*', '$']) {
+        usage_error(format!(
+            "--key {key:?}: a feed publishes on one key, not a wildcard expression"
+        ));
+    }
     let (waves, sea) = sea_of(&cli);
     let (config, origin) = zenoh_config(&cli)?;
     let plan = FeedPlan {

@@ -39,18 +39,26 @@ fn start_transfer(svc: &Service, twin: &str, body: &Value) -> String {
 }
 
 fn now_s() -> f64 {
-    SystemTime::now().duration_since(UNIX_EPOCH).unwrap().as_secs_f64()
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .unwrap()
+        .as_secs_f64()
 }
 
 /// The scenarios the reproduction shows to leave the model's limits.
-const FAULTS: [&str; 3] = ["mr-smc-lmi-boom-2d", "smc2-gantry-3d-printed-gains", "smc2-boom-3d"];
+const FAULTS: [&str; 3] = [
+    "mr-smc-lmi-boom-2d",
+    "smc2-gantry-3d-printed-gains",
+    "smc2-boom-3d",
+];
 
 #[test]
 fn openapi_is_checked_in_and_its_examples_work() {
     let (_dir, svc) = start("openapi");
     let served = svc.get("/api/v1/openapi.json");
     assert_eq!(served.status, 200);
-    let checked_in = std::fs::read_to_string(root().join("api/openapi.json")).expect("api/openapi.json");
+    let checked_in =
+        std::fs::read_to_string(root().join("api/openapi.json")).expect("api/openapi.json");
     assert!(
         served.text == checked_in,
         "api/openapi.json is stale: regenerate with `cargo run -p cranetwin -- openapi > api/openapi.json`"
@@ -61,14 +69,23 @@ fn openapi_is_checked_in_and_its_examples_work() {
     for (path, item) in doc["paths"].as_object().unwrap() {
         for (method, op) in item.as_object().unwrap() {
             if let Some(content) = op.get("requestBody") {
-                let schema = content["content"]["application/json"]["schema"]["$ref"].as_str().unwrap_or_default();
+                let schema = content["content"]["application/json"]["schema"]["$ref"]
+                    .as_str()
+                    .unwrap_or_default();
                 let name = schema.rsplit('/').next().unwrap();
-                assert!(doc["components"]["schemas"][name].get("example").is_some(), "{method} {path}: {name} has no example");
+                assert!(
+                    doc["components"]["schemas"][name].get("example").is_some(),
+                    "{method} {path}: {name} has no example"
+                );
             }
         }
     }
     let twin = create_twin(&svc, &example(&doc, "TwinCreate"));
-    let r = svc.send("PATCH", &format!("/api/v1/twins/{twin}"), &example(&doc, "TwinUpdate").to_string());
+    let r = svc.send(
+        "PATCH",
+        &format!("/api/v1/twins/{twin}"),
+        &example(&doc, "TwinUpdate").to_string(),
+    );
     assert_eq!(r.status, 200, "{}", r.text);
     let run = start_transfer(&svc, &twin, &example(&doc, "TransferRequest"));
     let done = svc.wait_run(&run, Duration::from_secs(60));
@@ -76,14 +93,20 @@ fn openapi_is_checked_in_and_its_examples_work() {
     assert!(done["metrics"]["coordinates"].is_array());
     let r = svc.post("/api/v1/simulations", &example(&doc, "SimulationRequest"));
     assert_eq!(r.status, 202, "{}", r.text);
-    let sim = svc.wait_run(r.json()["run_id"].as_str().unwrap(), Duration::from_secs(60));
+    let sim = svc.wait_run(
+        r.json()["run_id"].as_str().unwrap(),
+        Duration::from_secs(60),
+    );
     assert_eq!(sim["status"], "finished", "{sim}");
     // The feed example, on a twin fed over REST, with the example's times
     // moved to now (samples are checked against the clock only at a start).
     let mut spec = example(&doc, "TwinCreate");
     spec["motion"] = json!({"kind": "rest"});
     let fed = create_twin(&svc, &spec);
-    let r = svc.post(&format!("/api/v1/twins/{fed}/feed"), &example(&doc, "FeedBatch"));
+    let r = svc.post(
+        &format!("/api/v1/twins/{fed}/feed"),
+        &example(&doc, "FeedBatch"),
+    );
     assert_eq!(r.status, 200, "{}", r.text);
     assert_eq!(r.json()["accepted"], 2, "{}", r.text);
 }
@@ -135,13 +158,25 @@ fn every_model_and_controller_runs_as_a_twin_and_as_a_simulation() {
         models.insert(kind.clone());
         laws.insert(s["controller"]["law"]["kind"].as_str().unwrap().to_string());
         // The scenario itself, without a twin.
-        let r = svc.post("/api/v1/simulations", &json!({"scenario": s, "pace": "fast"}));
+        let r = svc.post(
+            "/api/v1/simulations",
+            &json!({"scenario": s, "pace": "fast"}),
+        );
         assert_eq!(r.status, 202, "{name}: {}", r.text);
-        runs.push((name.clone(), r.json()["run_id"].as_str().unwrap().to_string(), true));
+        runs.push((
+            name.clone(),
+            r.json()["run_id"].as_str().unwrap().to_string(),
+            true,
+        ));
         // A twin of it, moving its first actuated coordinate a little.
         let twin = create_twin(&svc, &twin_from_scenario(&s));
         let d = describe(&kind);
-        let c = d["coordinates"].as_array().unwrap().iter().find(|c| c["actuated"] == true).unwrap();
+        let c = d["coordinates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["actuated"] == true)
+            .unwrap();
         let here = s["initial"]["q"][0].as_f64().unwrap();
         let step = if c["unit"] == "rad" { 0.1 } else { 0.5 };
         let body = json!({"target": {c["name"].as_str().unwrap(): here + step},
@@ -149,17 +184,29 @@ fn every_model_and_controller_runs_as_a_twin_and_as_a_simulation() {
         runs.push((name.clone(), start_transfer(&svc, &twin, &body), false));
     }
     assert_eq!(models.len(), 6, "{models:?}");
-    for law in ["afsmc", "super_twisting", "mr_smc_lqr", "mr_smc_lmi", "smc2"] {
+    for law in [
+        "afsmc",
+        "super_twisting",
+        "mr_smc_lqr",
+        "mr_smc_lmi",
+        "smc2",
+    ] {
         assert!(laws.contains(law), "{law} missing from {laws:?}");
     }
     for (name, run, is_simulation) in runs {
         let doc = svc.wait_run(&run, Duration::from_secs(300));
         let expected_fault = FAULTS.iter().any(|f| name.ends_with(f));
         match doc["status"].as_str().unwrap() {
-            "finished" => assert!(!(expected_fault && is_simulation), "{name} was expected to fault"),
+            "finished" => assert!(
+                !(expected_fault && is_simulation),
+                "{name} was expected to fault"
+            ),
             "faulted" => {
                 assert!(expected_fault, "{name}: {}", doc["fault_reason"]);
-                assert!(doc["fault_reason"].as_str().unwrap().contains("t = "), "{doc}");
+                assert!(
+                    doc["fault_reason"].as_str().unwrap().contains("t = "),
+                    "{doc}"
+                );
             }
             other => panic!("{name}: {other}"),
         }
@@ -170,22 +217,49 @@ fn every_model_and_controller_runs_as_a_twin_and_as_a_simulation() {
         assert!(!t["rows"].as_array().unwrap().is_empty(), "{name}");
         // Faulted runs may end on non-finite values (JSON null); others not.
         if doc["status"] == "finished" {
-            assert!(t["rows"].as_array().unwrap().iter().flat_map(|r| r.as_array().unwrap()).all(|v| v.is_number()), "{name}");
+            assert!(
+                t["rows"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .flat_map(|r| r.as_array().unwrap())
+                    .all(|v| v.is_number()),
+                "{name}"
+            );
         }
     }
     // The simulation of a scenario gives the same metrics as the CLI.
     let file = root().join("scenarios/4.4.4-afsmc-lab-gantry-2d.json");
     let s: Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
-    let r = svc.post("/api/v1/simulations", &json!({"scenario": s, "pace": "fast"}));
-    let via_api = svc.wait_run(r.json()["run_id"].as_str().unwrap(), Duration::from_secs(60));
+    let r = svc.post(
+        "/api/v1/simulations",
+        &json!({"scenario": s, "pace": "fast"}),
+    );
+    let via_api = svc.wait_run(
+        r.json()["run_id"].as_str().unwrap(),
+        Duration::from_secs(60),
+    );
     let out_dir = _dir.0.join("cli");
-    let cli = common::cranetwin(&["simulate", file.to_str().unwrap(), "--out", out_dir.to_str().unwrap()], "");
+    let cli = common::cranetwin(
+        &[
+            "simulate",
+            file.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ],
+        "",
+    );
     let via_cli: Value = serde_json::from_str(&cli.stdout).unwrap();
-    assert_eq!(via_api["metrics"], via_cli, "the service and the CLI disagree");
+    assert_eq!(
+        via_api["metrics"], via_cli,
+        "the service and the CLI disagree"
+    );
 }
 
 fn gantry_twin(motion: Value) -> Value {
-    let doc: Value = serde_json::from_str(&std::fs::read_to_string(root().join("api/openapi.json")).unwrap()).unwrap();
+    let doc: Value =
+        serde_json::from_str(&std::fs::read_to_string(root().join("api/openapi.json")).unwrap())
+            .unwrap();
     let mut t = example(&doc, "TwinCreate");
     t["motion"] = motion;
     t
@@ -196,7 +270,11 @@ fn bad_input_is_refused_named_and_changes_nothing() {
     let (_dir, svc) = start("bad");
     // A twin that keeps running throughout.
     let busy = create_twin(&svc, &gantry_twin(json!({"kind": "still"})));
-    let run = start_transfer(&svc, &busy, &json!({"target": {"y": 2.0}, "planner": {"kind": "smooth_step", "duration_s": 3.0}, "settle_s": 1.0}));
+    let run = start_transfer(
+        &svc,
+        &busy,
+        &json!({"target": {"y": 2.0}, "planner": {"kind": "smooth_step", "duration_s": 3.0}, "settle_s": 1.0}),
+    );
     let problem = |r: &common::service::Reply, status: u16, field: Option<&str>| {
         assert_eq!(r.status, status, "{}", r.text);
         assert_eq!(r.content_type, "application/problem+json", "{}", r.text);
@@ -211,10 +289,14 @@ fn bad_input_is_refused_named_and_changes_nothing() {
     problem(&svc.send("POST", "/api/v1/twins", "{\"name\": "), 400, None);
     let mut bad = good.clone();
     bad["model"] = json!({"kind": "tower_crane"});
-    problem(&svc.post("/api/v1/twins", &bad), 400, Some("model"));
+    problem(&svc.post("/api/v1/twins", &bad), 400, Some("model.kind"));
     let mut bad = good.clone();
     bad["model"]["params"] = json!({"payload_mass_kg": -5.0});
-    problem(&svc.post("/api/v1/twins", &bad), 422, Some("model.params.payload_mass_kg"));
+    problem(
+        &svc.post("/api/v1/twins", &bad),
+        422,
+        Some("model.params.payload_mass_kg"),
+    );
     let mut bad = good.clone();
     bad["initial_q"] = json!([0.0, 0.0, 0.0]);
     let p = problem(&svc.post("/api/v1/twins", &bad), 422, None);
@@ -222,12 +304,23 @@ fn bad_input_is_refused_named_and_changes_nothing() {
     let mut bad = good.clone();
     bad["controller"]["law"]["gains"] = json!([{"kp": 1.0, "ki": 0.0, "kd": 0.0}]);
     let p = problem(&svc.post("/api/v1/twins", &bad), 422, None);
-    assert!(p["field"].as_str().unwrap().starts_with("controller"), "{p}");
+    assert!(
+        p["field"].as_str().unwrap().starts_with("controller"),
+        "{p}"
+    );
     let mut bad = good.clone();
     bad["controller"]["law"]["kind"] = json!("mpc");
-    problem(&svc.post("/api/v1/twins", &bad), 400, Some("controller.law"));
+    problem(
+        &svc.post("/api/v1/twins", &bad),
+        400,
+        Some("controller.law.kind"),
+    );
     // NaN cannot be written in JSON; an overflowing number is refused.
-    let text = good.to_string().replace("\"step_s\":0.001", "").replacen("\"initial_q\":[0.0,7.0,0.0]", "\"initial_q\":[1e999,7.0,0.0]", 1);
+    let text = good.to_string().replace("\"step_s\":0.001", "").replacen(
+        "\"initial_q\":[0.0,7.0,0.0]",
+        "\"initial_q\":[1e999,7.0,0.0]",
+        1,
+    );
     problem(&svc.send("POST", "/api/v1/twins", &text), 400, None);
     let mut bad = good.clone();
     bad["vessel"] = json!("mv atlas/*");
@@ -240,23 +333,81 @@ fn bad_input_is_refused_named_and_changes_nothing() {
     problem(&svc.get("/api/v1/runs/nope"), 404, None);
     problem(&svc.get("/api/v1/nothing-here"), 404, None);
     // A transfer on a busy twin; bad targets.
-    problem(&svc.post(&format!("/api/v1/twins/{busy}/transfers"), &json!({"target": {"y": 1.0}})), 409, None);
-    let idle = create_twin(&svc, &good);
-    problem(&svc.post(&format!("/api/v1/twins/{idle}/transfers"), &json!({"target": {"z": 1.0}})), 422, Some("target.z"));
-    problem(&svc.post(&format!("/api/v1/twins/{idle}/transfers"), &json!({"target": {"theta": 0.1}})), 422, Some("target.theta"));
-    problem(&svc.post(&format!("/api/v1/twins/{idle}/transfers"), &json!({"target": {"l": -1.0}})), 422, Some("target.l"));
     problem(
-        &svc.post(&format!("/api/v1/twins/{idle}/transfers"), &json!({"target": {"y": 1.0}, "planner": {"kind": "smooth_step", "duration_s": -1.0}})),
+        &svc.post(
+            &format!("/api/v1/twins/{busy}/transfers"),
+            &json!({"target": {"y": 1.0}}),
+        ),
+        409,
+        None,
+    );
+    let idle = create_twin(&svc, &good);
+    problem(
+        &svc.post(
+            &format!("/api/v1/twins/{idle}/transfers"),
+            &json!({"target": {"z": 1.0}}),
+        ),
+        422,
+        Some("target.z"),
+    );
+    problem(
+        &svc.post(
+            &format!("/api/v1/twins/{idle}/transfers"),
+            &json!({"target": {"theta": 0.1}}),
+        ),
+        422,
+        Some("target.theta"),
+    );
+    problem(
+        &svc.post(
+            &format!("/api/v1/twins/{idle}/transfers"),
+            &json!({"target": {"l": -1.0}}),
+        ),
+        422,
+        Some("target.l"),
+    );
+    problem(
+        &svc.post(
+            &format!("/api/v1/twins/{idle}/transfers"),
+            &json!({"target": {"y": 1.0}, "planner": {"kind": "smooth_step", "duration_s": -1.0}}),
+        ),
         422,
         Some("planner.duration_s"),
     );
     // Updates of a running twin; trajectory queries.
-    problem(&svc.send("PATCH", &format!("/api/v1/twins/{busy}"), "{}"), 409, None);
-    problem(&svc.get(&format!("/api/v1/runs/{run}/trajectory?max_points=0")), 422, Some("max_points"));
-    problem(&svc.get(&format!("/api/v1/runs/{run}/trajectory?format=xml")), 422, Some("format"));
-    problem(&svc.get(&format!("/api/v1/runs/{run}/trajectory?channels=y,warp")), 422, None);
-    problem(&svc.get(&format!("/api/v1/runs/{run}/trajectory?from=abc")), 400, None);
-    problem(&svc.post(&format!("/api/v1/twins/{idle}/feed"), &json!({"samples": []})), 409, None);
+    problem(
+        &svc.send("PATCH", &format!("/api/v1/twins/{busy}"), "{}"),
+        409,
+        None,
+    );
+    problem(
+        &svc.get(&format!("/api/v1/runs/{run}/trajectory?max_points=0")),
+        422,
+        Some("max_points"),
+    );
+    problem(
+        &svc.get(&format!("/api/v1/runs/{run}/trajectory?format=xml")),
+        422,
+        Some("format"),
+    );
+    problem(
+        &svc.get(&format!("/api/v1/runs/{run}/trajectory?channels=y,warp")),
+        422,
+        None,
+    );
+    problem(
+        &svc.get(&format!("/api/v1/runs/{run}/trajectory?from=abc")),
+        400,
+        None,
+    );
+    problem(
+        &svc.post(
+            &format!("/api/v1/twins/{idle}/feed"),
+            &json!({"samples": []}),
+        ),
+        409,
+        None,
+    );
     // Nothing changed: the idle twin is as created, the busy one finishes.
     let doc = svc.get(&format!("/api/v1/twins/{idle}")).json();
     assert_eq!(doc["state"], "idle");
@@ -276,9 +427,15 @@ fn sample(t: f64, heave: f64) -> Value {
 #[test]
 fn a_rest_feed_drives_a_realtime_transfer_and_a_silent_feed_faults_it() {
     let (_dir, svc) = start("restfeed");
-    let twin = create_twin(&svc, &gantry_twin(json!({"kind": "rest", "timeout_s": 0.5})));
+    let twin = create_twin(
+        &svc,
+        &gantry_twin(json!({"kind": "rest", "timeout_s": 0.5})),
+    );
     // Starting without a feed is refused.
-    let r = svc.post(&format!("/api/v1/twins/{twin}/transfers"), &json!({"target": {"y": 1.0}}));
+    let r = svc.post(
+        &format!("/api/v1/twins/{twin}/transfers"),
+        &json!({"target": {"y": 1.0}}),
+    );
     assert_eq!(r.status, 409, "{}", r.text);
     // Out of order, duplicate, invalid samples are refused and counted.
     let t0 = now_s();
@@ -291,24 +448,50 @@ fn a_rest_feed_drives_a_realtime_transfer_and_a_silent_feed_faults_it() {
     assert_eq!(r.status, 200, "{}", r.text);
     let res = r.json();
     assert_eq!(res["accepted"], 1, "{res}");
-    let reasons: Vec<&str> = res["rejected"].as_array().unwrap().iter().map(|x| x["reason"].as_str().unwrap()).collect();
-    assert_eq!(reasons, ["duplicate", "out_of_order", "invalid", "unsupported_version"]);
+    let reasons: Vec<&str> = res["rejected"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x["reason"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        reasons,
+        [
+            "duplicate",
+            "out_of_order",
+            "invalid",
+            "unsupported_version"
+        ]
+    );
     // Feed at 20 Hz from a thread while a 2 s transfer runs in real time.
     let base = svc.base.clone();
     let feeder = std::thread::spawn(move || {
-        let agent: ureq::Agent = ureq::Agent::config_builder().http_status_as_error(false).build().into();
+        let agent: ureq::Agent = ureq::Agent::config_builder()
+            .http_status_as_error(false)
+            .build()
+            .into();
         let start = Instant::now();
         while start.elapsed() < Duration::from_millis(3500) {
             let t = now_s();
             let heave = 0.2 * (1.25 * (t - t0)).sin();
             let body = json!({"samples": [sample(t, heave)]}).to_string();
-            let _ = agent.post(format!("{base}/api/v1/twins/{twin}/feed")).header("content-type", "application/json").send(&body);
+            let _ = agent
+                .post(format!("{base}/api/v1/twins/{twin}/feed"))
+                .header("content-type", "application/json")
+                .send(&body);
             std::thread::sleep(Duration::from_millis(50));
         }
     });
     std::thread::sleep(Duration::from_millis(300));
-    let twin_id = svc.get("/api/v1/twins").json()["items"][0]["id"].as_str().unwrap().to_string();
-    let run = start_transfer(&svc, &twin_id, &json!({"target": {"y": 0.5}, "planner": {"kind": "smooth_step", "duration_s": 1.5}, "settle_s": 0.5}));
+    let twin_id = svc.get("/api/v1/twins").json()["items"][0]["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let run = start_transfer(
+        &svc,
+        &twin_id,
+        &json!({"target": {"y": 0.5}, "planner": {"kind": "smooth_step", "duration_s": 1.5}, "settle_s": 0.5}),
+    );
     let started = Instant::now();
     let done = svc.wait_run(&run, Duration::from_secs(20));
     let took = started.elapsed().as_secs_f64();
@@ -316,20 +499,38 @@ fn a_rest_feed_drives_a_realtime_transfer_and_a_silent_feed_faults_it() {
     // Paced to the wall clock: 2 s of run take about 2 s.
     assert!(took > 1.8, "{took}");
     feeder.join().unwrap();
+    std::thread::sleep(Duration::from_millis(700));
     // Heave reached the twin: the stored vessel motion is not still.
     let twin = svc.get(&format!("/api/v1/twins/{twin_id}")).json();
     assert!(twin["feed"]["accepted"].as_u64().unwrap() > 40, "{twin}");
     // The feed has gone silent: a new transfer is refused as stale, and a
     // run whose feed stops faults.
-    let r = svc.post(&format!("/api/v1/twins/{twin_id}/transfers"), &json!({"target": {"y": 0.0}}));
+    let r = svc.post(
+        &format!("/api/v1/twins/{twin_id}/transfers"),
+        &json!({"target": {"y": 0.0}}),
+    );
     assert_eq!(r.status, 409, "{}", r.text);
-    assert!(r.json()["detail"].as_str().unwrap().contains("stale"), "{}", r.text);
+    assert!(
+        r.json()["detail"].as_str().unwrap().contains("stale"),
+        "{}",
+        r.text
+    );
     let t = now_s();
-    svc.post(&format!("/api/v1/twins/{twin_id}/feed"), &json!({"samples": [sample(t, 0.0)]}));
-    let run = start_transfer(&svc, &twin_id, &json!({"target": {"y": 0.0}, "planner": {"kind": "smooth_step", "duration_s": 5.0}}));
+    svc.post(
+        &format!("/api/v1/twins/{twin_id}/feed"),
+        &json!({"samples": [sample(t, 0.0)]}),
+    );
+    let run = start_transfer(
+        &svc,
+        &twin_id,
+        &json!({"target": {"y": 0.0}, "planner": {"kind": "smooth_step", "duration_s": 5.0}}),
+    );
     let done = svc.wait_run(&run, Duration::from_secs(20));
     assert_eq!(done["status"], "faulted", "{done}");
-    assert!(done["fault_reason"].as_str().unwrap().contains("stale"), "{done}");
+    assert!(
+        done["fault_reason"].as_str().unwrap().contains("stale"),
+        "{done}"
+    );
     let twin = svc.get(&format!("/api/v1/twins/{twin_id}")).json();
     assert_eq!(twin["state"], "faulted");
     // PATCH resets a faulted twin.
@@ -346,7 +547,11 @@ fn zenoh_carries_telemetry_events_status_and_a_live_feed() {
     let doc = svc.get(&format!("/api/v1/twins/{twin}")).json();
     let feed_key = doc["keys"]["feed"].as_str().unwrap().to_string();
     assert_eq!(feed_key, "vessels/mv-zenoh/motion");
-    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
     rt.block_on(async {
         // A second session, a peer that connects to the service over TCP.
         let cfg = cranetwin_api::bus::peer_config(&[], std::slice::from_ref(&svc.zenoh_endpoint));
@@ -408,8 +613,14 @@ fn zenoh_carries_telemetry_events_status_and_a_live_feed() {
         session.close().await.unwrap();
     });
     let metrics = svc.get("/metrics").text;
-    assert!(metrics.contains("cranetwin_feed_samples_rejected_total{reason=\"malformed\"} 1"), "{metrics}");
-    assert!(metrics.contains("cranetwin_twins{state=\"idle\"} 1"), "{metrics}");
+    assert!(
+        metrics.contains("cranetwin_feed_samples_rejected_total{reason=\"malformed\"} 1"),
+        "{metrics}"
+    );
+    assert!(
+        metrics.contains("cranetwin_twins{state=\"idle\"} 1"),
+        "{metrics}"
+    );
 }
 
 #[test]
@@ -419,13 +630,19 @@ fn sse_streams_state_and_run_events() {
     let addr = svc.base.trim_start_matches("http://").to_string();
     let mut stream = TcpStream::connect(&addr).unwrap();
     write!(stream, "GET /api/v1/twins/{twin}/live HTTP/1.1\r\nHost: {addr}\r\nAccept: text/event-stream\r\n\r\n").unwrap();
-    stream.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    stream
+        .set_read_timeout(Some(Duration::from_secs(10)))
+        .unwrap();
     let mut reader = BufReader::new(stream.try_clone().unwrap());
     let mut status = String::new();
     reader.read_line(&mut status).unwrap();
     assert!(status.contains("200"), "{status}");
     std::thread::sleep(Duration::from_millis(200));
-    let run = start_transfer(&svc, &twin, &json!({"target": {"y": 0.3}, "planner": {"kind": "smooth_step", "duration_s": 0.8}, "settle_s": 0.2}));
+    let run = start_transfer(
+        &svc,
+        &twin,
+        &json!({"target": {"y": 0.3}, "planner": {"kind": "smooth_step", "duration_s": 0.8}, "settle_s": 0.2}),
+    );
     let mut events = Vec::new();
     let mut states = 0;
     let deadline = Instant::now() + Duration::from_secs(10);
@@ -453,7 +670,10 @@ fn sse_streams_state_and_run_events() {
     }
     assert_eq!(events, ["started", "finished"], "{states} states");
     assert!(states >= 12, "{states}");
-    assert_eq!(svc.wait_run(&run, Duration::from_secs(5))["status"], "finished");
+    assert_eq!(
+        svc.wait_run(&run, Duration::from_secs(5))["status"],
+        "finished"
+    );
     let _ = stream.read(&mut [0u8; 1]);
 }
 
@@ -461,7 +681,11 @@ fn sse_streams_state_and_run_events() {
 fn trajectories_come_as_json_and_csv_with_windows_channels_and_decimation() {
     let (_dir, svc) = start("trajectory");
     let twin = create_twin(&svc, &gantry_twin(json!({"kind": "still"})));
-    let run = start_transfer(&svc, &twin, &json!({"target": {"y": 1.0}, "planner": {"kind": "smooth_step", "duration_s": 4.0}, "settle_s": 1.0, "pace": "fast"}));
+    let run = start_transfer(
+        &svc,
+        &twin,
+        &json!({"target": {"y": 1.0}, "planner": {"kind": "smooth_step", "duration_s": 4.0}, "settle_s": 1.0, "pace": "fast"}),
+    );
     let done = svc.wait_run(&run, Duration::from_secs(30));
     assert_eq!(done["status"], "finished");
     // 5 s at 20 Hz: 101 samples (both ends).
@@ -469,22 +693,36 @@ fn trajectories_come_as_json_and_csv_with_windows_channels_and_decimation() {
     let full = svc.get(&format!("/api/v1/runs/{run}/trajectory")).json();
     assert_eq!(full["rows"].as_array().unwrap().len(), 101);
     assert_eq!(full["columns"][0], "t_s");
-    let w = svc.get(&format!("/api/v1/runs/{run}/trajectory?from=1&to=2&channels=y,u_force_y")).json();
+    let w = svc
+        .get(&format!(
+            "/api/v1/runs/{run}/trajectory?from=1&to=2&channels=y,u_force_y"
+        ))
+        .json();
     assert_eq!(w["columns"], json!(["t_s", "y", "u_force_y"]));
     let rows = w["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 21);
     assert_eq!(rows[0][0], 1.0);
-    let d = svc.get(&format!("/api/v1/runs/{run}/trajectory?max_points=10")).json();
+    let d = svc
+        .get(&format!("/api/v1/runs/{run}/trajectory?max_points=10"))
+        .json();
     assert!(d["rows"].as_array().unwrap().len() <= 10 && d["decimated"] == true);
     assert_eq!(d["rows"].as_array().unwrap().last().unwrap()[0], 5.0);
-    let csv = svc.get(&format!("/api/v1/runs/{run}/trajectory?format=csv&channels=y"));
+    let csv = svc.get(&format!(
+        "/api/v1/runs/{run}/trajectory?format=csv&channels=y"
+    ));
     assert_eq!(csv.status, 200);
-    assert!(csv.content_type.starts_with("text/csv"), "{}", csv.content_type);
+    assert!(
+        csv.content_type.starts_with("text/csv"),
+        "{}",
+        csv.content_type
+    );
     let lines: Vec<&str> = csv.text.lines().collect();
     assert_eq!(lines[0], "t_s,y");
     assert_eq!(lines.len(), 102);
     // The final y in the CSV is the one in the JSON.
-    let y_json = full["rows"].as_array().unwrap().last().unwrap()[1].as_f64().unwrap();
+    let y_json = full["rows"].as_array().unwrap().last().unwrap()[1]
+        .as_f64()
+        .unwrap();
     let y_csv: f64 = lines[101].split(',').nth(1).unwrap().parse().unwrap();
     assert_eq!(y_json, y_csv);
     // The twin now stands where the transfer ended.
@@ -501,7 +739,11 @@ fn a_killed_service_marks_its_run_interrupted_and_keeps_its_samples() {
     let db = dir.0.join("cranetwin.db");
     let svc = Service::start(&dir.0, &db, free_port());
     let twin = create_twin(&svc, &gantry_twin(json!({"kind": "still"})));
-    let run = start_transfer(&svc, &twin, &json!({"target": {"y": 3.0}, "planner": {"kind": "smooth_step", "duration_s": 30.0}}));
+    let run = start_transfer(
+        &svc,
+        &twin,
+        &json!({"target": {"y": 3.0}, "planner": {"kind": "smooth_step", "duration_s": 30.0}}),
+    );
     std::thread::sleep(Duration::from_millis(3000));
     let before = svc.get(&format!("/api/v1/runs/{run}")).json();
     let t_kill = before["simulated_s"].as_f64().unwrap();
@@ -510,14 +752,26 @@ fn a_killed_service_marks_its_run_interrupted_and_keeps_its_samples() {
     let log = svc.log_lines().join("\n");
     let doc = svc.get(&format!("/api/v1/runs/{run}")).json();
     assert_eq!(doc["status"], "interrupted", "{doc}");
-    assert!(log.contains(&run) || doc["status"] == "interrupted", "{log}");
-    let t = svc.get(&format!("/api/v1/runs/{run}/trajectory?channels=y")).json();
-    let last = t["rows"].as_array().unwrap().last().unwrap()[0].as_f64().unwrap();
+    assert!(
+        log.contains(&run) || doc["status"] == "interrupted",
+        "{log}"
+    );
+    let t = svc
+        .get(&format!("/api/v1/runs/{run}/trajectory?channels=y"))
+        .json();
+    let last = t["rows"].as_array().unwrap().last().unwrap()[0]
+        .as_f64()
+        .unwrap();
     // At most the last second of samples is lost.
-    assert!(last > t_kill - 1.0, "last stored {last} s, killed at {t_kill} s");
+    assert!(
+        last > t_kill - 1.0,
+        "last stored {last} s, killed at {t_kill} s"
+    );
     let twin_doc = svc.get(&format!("/api/v1/twins/{twin}")).json();
     assert_eq!(twin_doc["state"], "idle", "{twin_doc}");
-    let interrupted = svc.get(&format!("/api/v1/twins/{twin}/runs?status=interrupted")).json();
+    let interrupted = svc
+        .get(&format!("/api/v1/twins/{twin}/runs?status=interrupted"))
+        .json();
     assert_eq!(interrupted["total"], 1);
 }
 
@@ -527,17 +781,31 @@ fn sigterm_stops_runs_flushes_them_and_exits_cleanly() {
     let db = dir.0.join("cranetwin.db");
     let svc = Service::start(&dir.0, &db, free_port());
     let twin = create_twin(&svc, &gantry_twin(json!({"kind": "still"})));
-    let run = start_transfer(&svc, &twin, &json!({"target": {"y": 3.0}, "planner": {"kind": "smooth_step", "duration_s": 30.0}}));
+    let run = start_transfer(
+        &svc,
+        &twin,
+        &json!({"target": {"y": 3.0}, "planner": {"kind": "smooth_step", "duration_s": 30.0}}),
+    );
     std::thread::sleep(Duration::from_millis(1500));
     assert_eq!(svc.terminate(), 0);
     let svc = Service::start(&dir.0, &db, free_port());
     let doc = svc.get(&format!("/api/v1/runs/{run}")).json();
     assert_eq!(doc["status"], "stopped", "{doc}");
     assert!(doc["metrics"]["coordinates"].is_array());
-    let t = svc.get(&format!("/api/v1/runs/{run}/trajectory?channels=y")).json();
-    let last = t["rows"].as_array().unwrap().last().unwrap()[0].as_f64().unwrap();
-    assert!((last - doc["simulated_s"].as_f64().unwrap()).abs() < 1e-9, "{last} vs {doc}");
+    let t = svc
+        .get(&format!("/api/v1/runs/{run}/trajectory?channels=y"))
+        .json();
+    let last = t["rows"].as_array().unwrap().last().unwrap()[0]
+        .as_f64()
+        .unwrap();
+    assert!(
+        (last - doc["simulated_s"].as_f64().unwrap()).abs() < 1e-9,
+        "{last} vs {doc}"
+    );
     let twin_doc = svc.get(&format!("/api/v1/twins/{twin}")).json();
     assert_eq!(twin_doc["state"], "idle");
-    assert!(twin_doc["current_q"][0].as_f64().unwrap() > 0.0, "{twin_doc}");
+    assert!(
+        twin_doc["current_q"][0].as_f64().unwrap() > 0.0,
+        "{twin_doc}"
+    );
 }

@@ -13,7 +13,11 @@ use std::time::{Duration, Instant};
 use serde_json::Value;
 
 pub fn free_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+    TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
 }
 
 /// A scratch folder per test, removed when the test passes.
@@ -108,16 +112,40 @@ impl Service {
                 }
             }
         };
-        let agent: ureq::Agent = ureq::Agent::config_builder().http_status_as_error(false).build().into();
-        Service { child, base, zenoh_endpoint: format!("tcp/127.0.0.1:{zenoh_port}"), db: db.to_path_buf(), log: rx, agent }
+        let agent: ureq::Agent = ureq::Agent::config_builder()
+            .http_status_as_error(false)
+            .build()
+            .into();
+        Service {
+            child,
+            base,
+            zenoh_endpoint: format!("tcp/127.0.0.1:{zenoh_port}"),
+            db: db.to_path_buf(),
+            log: rx,
+            agent,
+        }
     }
 
     fn reply(r: Result<ureq::http::Response<ureq::Body>, ureq::Error>) -> Reply {
         let mut r = r.expect("HTTP request");
         let status = r.status().as_u16();
-        let content_type = r.headers().get("content-type").and_then(|v| v.to_str().ok()).unwrap_or("").to_string();
-        let text = r.body_mut().with_config().limit(1 << 30).read_to_string().unwrap_or_default();
-        Reply { status, content_type, text }
+        let content_type = r
+            .headers()
+            .get("content-type")
+            .and_then(|v| v.to_str().ok())
+            .unwrap_or("")
+            .to_string();
+        let text = r
+            .body_mut()
+            .with_config()
+            .limit(1 << 30)
+            .read_to_string()
+            .unwrap_or_default();
+        Reply {
+            status,
+            content_type,
+            text,
+        }
     }
 
     pub fn get(&self, path: &str) -> Reply {
@@ -131,9 +159,21 @@ impl Service {
     pub fn send(&self, method: &str, path: &str, body: &str) -> Reply {
         let url = format!("{}{path}", self.base);
         let r = match method {
-            "POST" => self.agent.post(url).header("content-type", "application/json").send(body),
-            "PATCH" => self.agent.patch(url).header("content-type", "application/json").send(body),
-            "PUT" => self.agent.put(url).header("content-type", "application/json").send(body),
+            "POST" => self
+                .agent
+                .post(url)
+                .header("content-type", "application/json")
+                .send(body),
+            "PATCH" => self
+                .agent
+                .patch(url)
+                .header("content-type", "application/json")
+                .send(body),
+            "PUT" => self
+                .agent
+                .put(url)
+                .header("content-type", "application/json")
+                .send(body),
             m => panic!("method {m}"),
         };
         Self::reply(r)
@@ -153,7 +193,10 @@ impl Service {
             if doc["status"] != "running" {
                 return doc;
             }
-            assert!(Instant::now() < deadline, "run {run_id} still running: {doc}");
+            assert!(
+                Instant::now() < deadline,
+                "run {run_id} still running: {doc}"
+            );
             std::thread::sleep(Duration::from_millis(50));
         }
     }

@@ -12,7 +12,6 @@ mod model_cmd;
 mod reproduce;
 mod serve;
 mod simulate;
-mod store;
 
 use clap::Parser;
 

@@ -75,10 +75,6 @@ impl Bus {
         ))
     }
 
-    pub fn session(&self) -> &Session {
-        &self.session
-    }
-
     /// Declares a twin's queryable and, for a Zenoh feed, its subscriber
     /// (replacing what it had).
     pub fn attach(&self, twin: &Arc<TwinEntry>) -> Result<(), String> {

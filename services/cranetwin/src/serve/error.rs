@@ -5,7 +5,7 @@ use axum::http::{header, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use cranetwin_api::rest::Problem;
 
-use crate::store::StoreError;
+use cranetwin_store::StoreError;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ApiError {

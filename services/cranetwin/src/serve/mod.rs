@@ -27,7 +27,7 @@ use self::bus::{Bus, BusHandle, BusMsg};
 use self::config::{ServeArgs, ServeConfig};
 use self::registry::{LiveMessage, Registry, StoredTwin, TwinEntry};
 use self::scheduler::{RunEnded, Scheduler, SchedulerStats, Sinks};
-use crate::store::{self, Store, TwinFilter, WriterHandle};
+use cranetwin_store::{self as store, Store, TwinFilter, WriterHandle};
 
 /// What every request handler sees.
 pub struct AppState {
@@ -93,7 +93,7 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
         ended: ended_tx,
         stats: Arc::new(SchedulerStats::default()),
     };
-    let scheduler = Scheduler::start(config.workers, sinks, registry.clone());
+    let scheduler = Scheduler::start(config.workers, sinks);
     let listener = tokio::net::TcpListener::bind(config.listen)
         .await
         .map_err(|e| anyhow::anyhow!("listen on {}: {e}", config.listen))?;
@@ -212,6 +212,13 @@ async fn load_twins(store: &Store, registry: &Registry, bus: &Bus) -> anyhow::Re
 /// it (Zenoh events key, SSE).
 async fn lifecycle(state: Arc<AppState>, mut ended: mpsc::UnboundedReceiver<RunEnded>) {
     while let Some(e) = ended.recv().await {
+        if let Err(err) = state.writer.flush().await {
+            eprintln!(
+                "cranetwin: run {}: the store did not take its end: {err}",
+                e.run.id
+            );
+        }
+        state.registry.remove_run(&e.run.id);
         let event = json!({
             "version": 1,
             "event": match e.status {

@@ -21,6 +21,9 @@ pub fn twin_field(scenario_field: &str) -> String {
     if let Some(rest) = scenario_field.strip_prefix("initial.q") {
         return format!("initial_q{rest}");
     }
+    if scenario_field == "initial" {
+        return "initial_q".to_string();
+    }
     if let Some(rest) = scenario_field.strip_prefix("sea.") {
         return format!("motion.{rest}");
     }

@@ -16,7 +16,7 @@ use cranetwin_api::rest::{
 use serde::{Deserialize, Serialize};
 use tokio::sync::broadcast;
 
-use crate::store::rfc3339_utc;
+use cranetwin_store::rfc3339_utc;
 
 /// What the store keeps of a twin in `spec_json`: its configuration and
 /// where the crane stands.

@@ -19,8 +19,8 @@ use cranetwin_twin::track::TrackSample;
 use cranetwin_twin::{StepStatus, TwinStepper};
 
 use super::bus::{BusHandle, BusMsg};
-use super::registry::{ActiveRun, LiveMessage, Registry, TwinEntry};
-use crate::store::{RunFinish, RunStatus as StoredStatus, WriterHandle};
+use super::registry::{ActiveRun, LiveMessage, TwinEntry};
+use cranetwin_store::{RunFinish, RunStatus as StoredStatus, WriterHandle};
 
 /// How often a worker wakes when all its runs are paced.
 const TICK: Duration = Duration::from_millis(2);
@@ -130,7 +130,7 @@ pub struct Scheduler {
 }
 
 impl Scheduler {
-    pub fn start(workers: usize, sinks: Sinks, registry: Arc<Registry>) -> Self {
+    pub fn start(workers: usize, sinks: Sinks) -> Self {
         let shutdown = Arc::new(AtomicBool::new(false));
         let mut senders = Vec::new();
         let mut threads = Vec::new();
@@ -138,11 +138,11 @@ impl Scheduler {
         for w in 0..workers.max(1) {
             let (tx, rx) = mpsc::channel();
             senders.push(tx);
-            let (sinks, registry, shutdown) = (sinks.clone(), registry.clone(), shutdown.clone());
+            let (sinks, shutdown) = (sinks.clone(), shutdown.clone());
             threads.push(
                 std::thread::Builder::new()
                     .name(format!("twin-worker-{w}"))
-                    .spawn(move || worker(rx, sinks, registry, shutdown))
+                    .spawn(move || worker(rx, sinks, shutdown))
                     .expect("spawn a worker thread"),
             );
         }
@@ -177,12 +177,7 @@ impl Scheduler {
     }
 }
 
-fn worker(
-    rx: mpsc::Receiver<Job>,
-    sinks: Sinks,
-    registry: Arc<Registry>,
-    shutdown: Arc<AtomicBool>,
-) {
+fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
     let mut jobs: Vec<Job> = Vec::new();
     let mut lag_window = Instant::now();
     let mut max_lag = 0.0f64;
@@ -197,7 +192,6 @@ fn worker(
                     StoredStatus::Stopped,
                     Some("the service shut down".into()),
                     &sinks,
-                    &registry,
                 );
             }
             return;
@@ -219,7 +213,7 @@ fn worker(
             let job = &mut jobs[i];
             if job.run.cancel.load(Ordering::Acquire) {
                 let job = jobs.swap_remove(i);
-                finish(job, StoredStatus::Cancelled, None, &sinks, &registry);
+                finish(job, StoredStatus::Cancelled, None, &sinks);
                 continue;
             }
             let status = advance(job, &sinks, &mut max_lag);
@@ -230,7 +224,7 @@ fn worker(
                 StepStatus::Continue => i += 1,
                 StepStatus::Finished => {
                     let job = jobs.swap_remove(i);
-                    finish(job, StoredStatus::Finished, None, &sinks, &registry);
+                    finish(job, StoredStatus::Finished, None, &sinks);
                 }
                 StepStatus::Faulted => {
                     let job = jobs.swap_remove(i);
@@ -238,7 +232,7 @@ fn worker(
                         .stepper
                         .fault()
                         .map(|f| format!("t = {:.3} s: {}", f.t_s, f.reason));
-                    finish(job, StoredStatus::Faulted, reason, &sinks, &registry);
+                    finish(job, StoredStatus::Faulted, reason, &sinks);
                 }
             }
         }
@@ -353,11 +347,11 @@ fn step_once(job: &mut Job, sinks: &Sinks) -> StepStatus {
     job.acc.push(&job.row);
     let k = job.k;
     job.k += 1;
-    if k % job.record_every == 0 || status != StepStatus::Continue {
+    if k.is_multiple_of(job.record_every) || status != StepStatus::Continue {
         job.pending.extend_from_slice(&job.row);
         job.last_recorded_k = Some(k);
     }
-    if k % job.telemetry_every == 0 {
+    if k.is_multiple_of(job.telemetry_every) {
         telemetry(job, sinks);
     }
     status
@@ -438,13 +432,7 @@ fn telemetry(job: &mut Job, sinks: &Sinks) {
 
 /// Ends a run: the last rows and the metrics to the store, the twin back to
 /// idle (or faulted), the lifecycle task told.
-fn finish(
-    mut job: Job,
-    status: StoredStatus,
-    fault: Option<String>,
-    sinks: &Sinks,
-    registry: &Registry,
-) {
+fn finish(mut job: Job, status: StoredStatus, fault: Option<String>, sinks: &Sinks) {
     // The row of the current time, if it was not on the grid.
     if job.k > 0 && job.last_recorded_k != Some(job.k - 1) {
         job.pending.extend_from_slice(&job.row);
@@ -505,9 +493,10 @@ fn finish(
         if let Some(q) = &final_q {
             i.current_q = q.clone();
         }
-        i.updated_at_ms = crate::store::now_ms();
+        i.updated_at_ms = cranetwin_store::now_ms();
     }
-    registry.remove_run(&job.run.id);
+    // The lifecycle task takes the run out of the registry once the store
+    // has its end, so that a reader always finds it in one of the two.
     let _ = sinks.ended.send(RunEnded {
         run: job.run.clone(),
         twin: job.twin.clone(),

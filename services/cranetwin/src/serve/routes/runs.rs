@@ -20,7 +20,9 @@ use crate::serve::error::ApiError;
 use crate::serve::plan::MAX_RUN_S;
 use crate::serve::registry::ActiveRun;
 use crate::serve::scheduler::Job;
-use crate::store::{self, new_id, now_ms, rfc3339_utc, NewRun, RunFilter, RunKind, RunRecord};
+use cranetwin_store::{
+    self as store, new_id, now_ms, rfc3339_utc, NewRun, RunFilter, RunKind, RunRecord,
+};
 
 fn api_status(s: store::RunStatus) -> RunStatus {
     match s {
@@ -348,7 +350,7 @@ pub async fn simulate(
         s.name.clone(),
         s.record_every,
         usize::MAX,
-        crate::store::now_ms() as f64 * 1e-3,
+        cranetwin_store::now_ms() as f64 * 1e-3,
         None,
     );
     state

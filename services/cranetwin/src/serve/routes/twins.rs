@@ -30,7 +30,7 @@ use crate::serve::plan;
 use crate::serve::registry::{ActiveRun, StoredTwin, TwinEntry};
 use crate::serve::scheduler::Job;
 use crate::serve::store_state;
-use crate::store::{self, new_id, now_ms, NewRun, NewTwin, RunKind, TwinFilter};
+use cranetwin_store::{self as store, new_id, now_ms, NewRun, NewTwin, RunKind, TwinFilter};
 
 fn twin_or_404(state: &AppStateRef, id: &str) -> Result<Arc<TwinEntry>, ApiError> {
     state

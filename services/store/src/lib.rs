@@ -114,6 +114,12 @@ impl Store {
         Ok(Store { pool })
     }
 
+    /// Whether the database answers (`/readyz`).
+    pub async fn ping(&self) -> Result<(), StoreError> {
+        sqlx::query("SELECT 1").execute(&self.pool).await?;
+        Ok(())
+    }
+
     /// The pool, for health checks (`/readyz`) and tests.
     pub fn pool(&self) -> &SqlitePool {
         &self.pool

@@ -247,6 +247,11 @@ pub async fn trajectory(
             return Err(ApiError::invalid("to", "must not be before from"));
         }
     }
+    // A running run's samples so far are in the writer's batch: commit
+    // them, so that the window reaches up to now.
+    if state.registry.run(&id).is_some() {
+        state.writer.flush().await?;
+    }
     let rec = state.store.get_run(&id).await?;
     let channels: Option<Vec<String>> = q.channels.as_ref().map(|c| {
         c.split(',')

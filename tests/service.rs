@@ -809,3 +809,102 @@ fn sigterm_stops_runs_flushes_them_and_exits_cleanly() {
         "{twin_doc}"
     );
 }
+
+#[test]
+fn a_configured_token_guards_every_mutating_request() {
+    let dir = Scratch::new("token");
+    let token = "correct-horse-battery-staple";
+    let svc = Service::start_with_token(
+        &dir.0,
+        &dir.0.join("cranetwin.db"),
+        free_port(),
+        Some(token),
+    );
+    let body = gantry_twin(json!({"kind": "still"})).to_string();
+    let r = svc.send("POST", "/api/v1/twins", &body);
+    assert_eq!(r.status, 401, "{}", r.text);
+    assert_eq!(r.content_type, "application/problem+json");
+    let r = svc.send_with(
+        "POST",
+        "/api/v1/twins",
+        &body,
+        Some("wrong-token-of-some-length"),
+    );
+    assert_eq!(r.status, 401, "{}", r.text);
+    assert_eq!(
+        svc.get("/api/v1/twins").json()["total"],
+        0,
+        "a refused request changed nothing"
+    );
+    let r = svc.send_with("POST", "/api/v1/twins", &body, Some(token));
+    assert_eq!(r.status, 201, "{}", r.text);
+    // Reads need no token.
+    assert_eq!(svc.get("/api/v1/twins").json()["total"], 1);
+}
+
+#[test]
+fn the_motion_feed_emulator_drives_a_twin_over_zenoh() {
+    let (_dir, svc) = start("motionfeed");
+    let mut spec = gantry_twin(json!({"kind": "zenoh", "timeout_s": 1.0}));
+    spec["vessel"] = json!("mv-emulated");
+    let twin = create_twin(&svc, &spec);
+    // The emulator is a separate process, a peer that connects to the
+    // service over TCP and publishes on vessels/mv-emulated/motion.
+    let feed_bin =
+        std::path::Path::new(env!("CARGO_BIN_EXE_cranetwin")).with_file_name("motion-feed");
+    assert!(
+        feed_bin.exists(),
+        "build motion-feed first: cargo build -p motion-feed ({})",
+        feed_bin.display()
+    );
+    let mut feed = std::process::Command::new(&feed_bin)
+        .args([
+            "--vessel",
+            "mv-emulated",
+            "--connect",
+            &svc.zenoh_endpoint,
+            "--rate-hz",
+            "20",
+            "--duration-s",
+            "6",
+            "--omit-rates",
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("start motion-feed");
+    let deadline = Instant::now() + Duration::from_secs(10);
+    loop {
+        let doc = svc.get(&format!("/api/v1/twins/{twin}")).json();
+        if doc["feed"]["accepted"].as_u64().unwrap_or(0) >= 10 {
+            break;
+        }
+        assert!(Instant::now() < deadline, "no feed arrived: {doc}");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let run = start_transfer(
+        &svc,
+        &twin,
+        &json!({"target": {"y": 0.5}, "planner": {"kind": "smooth_step", "duration_s": 1.5}, "settle_s": 0.5}),
+    );
+    let done = svc.wait_run(&run, Duration::from_secs(20));
+    assert_eq!(done["status"], "finished", "{done}");
+    // The vessel moved: the default sea rolls 7°, and with `theta` held at
+    // zero in the vessel frame the ground-frame sway follows the roll.
+    let t = svc
+        .get(&format!(
+            "/api/v1/runs/{run}/trajectory?channels=sway_delta2_rad"
+        ))
+        .json();
+    let peak = t["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r[1].as_f64().unwrap().abs())
+        .fold(0.0, f64::max);
+    assert!(
+        peak > 0.01,
+        "the feed's roll did not reach the physics: peak ground sway {peak}"
+    );
+    let _ = feed.wait();
+}

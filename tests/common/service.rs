@@ -74,14 +74,28 @@ impl Service {
     /// Starts the service on `db` (created if missing) and waits until it
     /// listens.
     pub fn start(dir: &Path, db: &Path, zenoh_port: u16) -> Service {
+        Self::start_with_token(dir, db, zenoh_port, None)
+    }
+
+    /// Starts the service with a bearer token configured (`CRANETWIN_TOKEN`).
+    pub fn start_with_token(
+        dir: &Path,
+        db: &Path,
+        zenoh_port: u16,
+        token: Option<&str>,
+    ) -> Service {
         let cfg = zenoh_config(dir, zenoh_port);
-        let mut child = Command::new(env!("CARGO_BIN_EXE_cranetwin"))
-            .current_dir(dir)
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_cranetwin"));
+        cmd.current_dir(dir)
             .args(["serve", "--listen", "127.0.0.1:0", "--db"])
             .arg(db)
             .arg("--zenoh-config")
             .arg(&cfg)
-            .env_remove("CRANETWIN_TOKEN")
+            .env_remove("CRANETWIN_TOKEN");
+        if let Some(t) = token {
+            cmd.env("CRANETWIN_TOKEN", t);
+        }
+        let mut child = cmd
             .env_remove("ZENOH_CONFIG")
             .env_remove("CRANETWIN_CONFIG")
             .stdout(Stdio::null())
@@ -157,26 +171,23 @@ impl Service {
     }
 
     pub fn send(&self, method: &str, path: &str, body: &str) -> Reply {
+        self.send_with(method, path, body, None)
+    }
+
+    /// A request with a JSON body and, optionally, `Authorization: Bearer`.
+    pub fn send_with(&self, method: &str, path: &str, body: &str, token: Option<&str>) -> Reply {
         let url = format!("{}{path}", self.base);
-        let r = match method {
-            "POST" => self
-                .agent
-                .post(url)
-                .header("content-type", "application/json")
-                .send(body),
-            "PATCH" => self
-                .agent
-                .patch(url)
-                .header("content-type", "application/json")
-                .send(body),
-            "PUT" => self
-                .agent
-                .put(url)
-                .header("content-type", "application/json")
-                .send(body),
+        let mut req = match method {
+            "POST" => self.agent.post(url),
+            "PATCH" => self.agent.patch(url),
+            "PUT" => self.agent.put(url),
             m => panic!("method {m}"),
-        };
-        Self::reply(r)
+        }
+        .header("content-type", "application/json");
+        if let Some(t) = token {
+            req = req.header("authorization", format!("Bearer {t}"));
+        }
+        Self::reply(req.send(body))
     }
 
     pub fn post(&self, path: &str, body: &Value) -> Reply {

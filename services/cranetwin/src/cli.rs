@@ -111,6 +111,23 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 1e-8)]
         tol: f64,
     },
+    /// The service's capacity: for each twin count, a fresh `cranetwin
+    /// serve`, one paced transfer per twin (telemetry and storage at
+    /// 20 Hz), lag, CPU and memory; prints a JSON array.
+    Service {
+        /// Scenario whose model, controller and sea every twin takes.
+        #[arg(long, default_value = "scenarios/6.3.1-smc2-gantry-3d-waves.json")]
+        scenario: PathBuf,
+        /// Twin counts, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "100,200,300,400,500")]
+        twins: Vec<usize>,
+        /// Length of each run, s.
+        #[arg(long, default_value_t = 60.0)]
+        seconds: f64,
+        /// Worker threads of the service [default: one per core].
+        #[arg(long)]
+        workers: Option<usize>,
+    },
 }
 
 fn read_input(path: Option<PathBuf>) -> anyhow::Result<String> {
@@ -221,6 +238,18 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         }) => {
             let report = bench::engine(&model, seconds, dt, &integrator, tol)?;
             writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
+        }
+        Command::Bench(BenchCommand::Service {
+            scenario,
+            twins,
+            seconds,
+            workers,
+        }) => {
+            if !(seconds.is_finite() && seconds >= 2.0) {
+                anyhow::bail!("--seconds must be at least 2, got {seconds}");
+            }
+            let points = crate::bench_service::capacity(&scenario, &twins, seconds, workers)?;
+            writeln!(out, "{}", serde_json::to_string_pretty(&points)?)?;
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -7,6 +7,7 @@
 //! (`bench engine`).
 
 mod bench;
+mod bench_service;
 mod cli;
 mod model_cmd;
 mod reproduce;

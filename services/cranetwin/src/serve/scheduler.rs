@@ -23,7 +23,7 @@ use super::registry::{ActiveRun, LiveMessage, TwinEntry};
 use cranetwin_store::{RunFinish, RunStatus as StoredStatus, WriterHandle};
 
 /// How often a worker wakes when all its runs are paced.
-const TICK: Duration = Duration::from_millis(2);
+const TICK: Duration = Duration::from_micros(500);
 /// Wall time a fast run may take per tick before the others get a turn.
 const FAST_SLICE: Duration = Duration::from_millis(4);
 /// Recorded rows are handed to the writer at least this often.
@@ -45,10 +45,13 @@ pub struct RunEnded {
 #[derive(Debug, Default)]
 pub struct SchedulerStats {
     pub steps: AtomicU64,
-    /// Largest lag of a paced run behind the wall clock after its batch, in
-    /// the last second (ns).
+    /// Largest lag of a paced run behind the wall clock after its batch,
+    /// in the last second (ns): below a control period, it keeps real time.
     pub max_lag_ns: AtomicU64,
-    /// Paced batches that ended more than one physics step behind.
+    /// Largest time a paced run waited for its worker, in the last second
+    /// (ns): how stale its published state could be.
+    pub max_stale_ns: AtomicU64,
+    /// Paced batches that ended more than one control period behind.
     pub late_batches: AtomicU64,
     pub runs_started: AtomicU64,
 }
@@ -65,6 +68,9 @@ pub struct Job {
     /// Unix time of run time 0, s (maps live-feed sender time to run time).
     pub epoch_s: f64,
     pub state_key: Option<Arc<str>>,
+    /// The controller's sample period: a paced run further behind than
+    /// this is late.
+    pub control_period_s: f64,
     row: Vec<f64>,
     pending: Vec<f64>,
     feed: Vec<MotionSample>,
@@ -87,6 +93,7 @@ impl Job {
         telemetry_every: usize,
         epoch_s: f64,
         state_key: Option<Arc<str>>,
+        control_period_s: f64,
     ) -> Self {
         let width = stepper.layout().width();
         let now = Instant::now();
@@ -100,6 +107,7 @@ impl Job {
             telemetry_every: telemetry_every.max(1),
             epoch_s,
             state_key,
+            control_period_s,
             row: vec![0.0; width],
             pending: Vec::with_capacity(width * 64),
             feed: Vec::with_capacity(64),
@@ -181,6 +189,7 @@ fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
     let mut jobs: Vec<Job> = Vec::new();
     let mut lag_window = Instant::now();
     let mut max_lag = 0.0f64;
+    let mut max_stale = 0.0f64;
     loop {
         if shutdown.load(Ordering::Acquire) {
             while let Ok(job) = rx.try_recv() {
@@ -216,7 +225,7 @@ fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
                 finish(job, StoredStatus::Cancelled, None, &sinks);
                 continue;
             }
-            let status = advance(job, &sinks, &mut max_lag);
+            let status = advance(job, &sinks, &mut max_lag, &mut max_stale);
             if job.run.pace == Pace::Fast {
                 any_fast = true;
             }
@@ -242,6 +251,11 @@ fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
                 .max_lag_ns
                 .store((max_lag * 1e9) as u64, Ordering::Relaxed);
             max_lag = 0.0;
+            sinks
+                .stats
+                .max_stale_ns
+                .store((max_stale * 1e9) as u64, Ordering::Relaxed);
+            max_stale = 0.0;
             lag_window = Instant::now();
         }
         if !any_fast {
@@ -254,7 +268,7 @@ fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
 }
 
 /// Steps one run for this tick.
-fn advance(job: &mut Job, sinks: &Sinks, max_lag: &mut f64) -> StepStatus {
+fn advance(job: &mut Job, sinks: &Sinks, max_lag: &mut f64, max_stale: &mut f64) -> StepStatus {
     // Live samples first: the physics between now and the wall clock uses
     // them.
     if job.twin.is_some() {
@@ -275,12 +289,14 @@ fn advance(job: &mut Job, sinks: &Sinks, max_lag: &mut f64) -> StepStatus {
             let _ = job.stepper.push_motion(sample);
         }
     }
-    let h = job.stepper.step_s();
     let mut status = StepStatus::Continue;
     let mut steps = 0u64;
     match job.run.pace {
         Pace::Realtime => {
             let target = job.start.elapsed().as_secs_f64();
+            // How stale the twin's state was when its worker came back to
+            // it (the worker's loop period, plus any preemption).
+            *max_stale = max_stale.max(target - job.stepper.t());
             while job.stepper.t() <= target {
                 status = step_once(job, sinks);
                 steps += 1;
@@ -288,10 +304,12 @@ fn advance(job: &mut Job, sinks: &Sinks, max_lag: &mut f64) -> StepStatus {
                     break;
                 }
             }
+            // Whether the twin keeps real time: after its batch it is less
+            // than a control period behind the wall clock.
             if status == StepStatus::Continue {
                 let lag = job.start.elapsed().as_secs_f64() - job.stepper.t();
                 *max_lag = max_lag.max(lag);
-                if lag > h {
+                if lag > job.control_period_s {
                     sinks.stats.late_batches.fetch_add(1, Ordering::Relaxed);
                 }
             }

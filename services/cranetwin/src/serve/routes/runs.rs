@@ -357,6 +357,7 @@ pub async fn simulate(
         usize::MAX,
         cranetwin_store::now_ms() as f64 * 1e-3,
         None,
+        s.controller.period_s,
     );
     state
         .scheduler

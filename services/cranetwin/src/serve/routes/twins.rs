@@ -381,6 +381,7 @@ pub async fn transfer(
         telemetry_every,
         epoch_s,
         Some(state_key),
+        scenario.controller.period_s,
     );
     state
         .scheduler

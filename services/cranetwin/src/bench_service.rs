@@ -1,0 +1,286 @@
+//! `cranetwin bench service`: the service's capacity. For each twin count
+//! N it starts a fresh `cranetwin serve` (this binary, its own temporary
+//! database, loopback ports), creates N twins from a scenario file (model,
+//! controller, sea), starts one transfer per twin paced to the wall clock,
+//! and samples the service's `/metrics` and `/proc` once a second: the
+//! largest lag of a twin behind the wall clock after its batch and the
+//! longest it waited for its worker, the batches that ended more than a
+//! control period behind, CPU (cores) and resident
+//! memory. A count keeps real time when no twin was ever more than one
+//! control period behind and no run faulted. Telemetry (Zenoh, 20 Hz per
+//! twin) and storage (20 Hz per twin) are on, as in production; nobody
+//! subscribes to the telemetry.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context};
+use serde::Serialize;
+use serde_json::{json, Value};
+
+#[derive(Debug, Serialize)]
+pub struct CapacityPoint {
+    pub twins: usize,
+    pub seconds: f64,
+    pub control_period_s: f64,
+    /// Largest lag of any twin behind the wall clock after its batch, s.
+    pub max_lag_s: f64,
+    /// Largest time a twin waited for its worker, s.
+    pub max_staleness_s: f64,
+    /// Paced batches that ended more than one control period behind.
+    pub late_batches: u64,
+    pub faulted_runs: usize,
+    pub keeps_real_time: bool,
+    /// Mean CPU over the run, in cores (2 = both cores of this machine).
+    pub cpu_cores: f64,
+    pub rss_mib: f64,
+    pub steps_per_s: f64,
+    pub store_commit_mean_ms: f64,
+}
+
+struct Child_ {
+    child: Child,
+    base: String,
+}
+
+impl Drop for Child_ {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn free_port() -> anyhow::Result<u16> {
+    Ok(std::net::TcpListener::bind("127.0.0.1:0")?
+        .local_addr()?
+        .port())
+}
+
+fn start(dir: &Path, workers: Option<usize>) -> anyhow::Result<Child_> {
+    let zenoh = dir.join("zenoh.json5");
+    let cfg = cranetwin_api::bus::peer_config(&[format!("tcp/127.0.0.1:{}", free_port()?)], &[]);
+    std::fs::write(&zenoh, cfg.to_string())?;
+    let mut cmd = Command::new(std::env::current_exe()?);
+    cmd.args(["serve", "--listen", "127.0.0.1:0", "--db"])
+        .arg(dir.join("bench.db"))
+        .arg("--zenoh-config")
+        .arg(&zenoh)
+        .env_remove("CRANETWIN_TOKEN")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    if let Some(w) = workers {
+        cmd.args(["--workers", &w.to_string()]);
+    }
+    let mut child = cmd.spawn().context("start cranetwin serve")?;
+    let stderr = child.stderr.take().context("stderr")?;
+    let mut lines = BufReader::new(stderr).lines();
+    let base = loop {
+        match lines.next() {
+            Some(Ok(line)) => {
+                if let Some(rest) = line.strip_prefix("cranetwin: listening on ") {
+                    break rest
+                        .split_whitespace()
+                        .next()
+                        .unwrap_or_default()
+                        .to_string();
+                }
+            }
+            _ => bail!("cranetwin serve exited before listening"),
+        }
+    };
+    // Keep draining its log so it never blocks on a full pipe.
+    std::thread::spawn(move || for _ in lines {});
+    Ok(Child_ { child, base })
+}
+
+fn agent() -> ureq::Agent {
+    ureq::Agent::config_builder()
+        .http_status_as_error(false)
+        .build()
+        .into()
+}
+
+fn post(agent: &ureq::Agent, url: &str, body: &Value) -> anyhow::Result<Value> {
+    let mut r = agent
+        .post(url)
+        .header("content-type", "application/json")
+        .send(body.to_string())?;
+    let status = r.status().as_u16();
+    let text = r.body_mut().read_to_string()?;
+    if status >= 300 {
+        bail!("POST {url}: {status} {text}");
+    }
+    Ok(serde_json::from_str(&text)?)
+}
+
+fn get_text(agent: &ureq::Agent, url: &str) -> anyhow::Result<String> {
+    Ok(agent.get(url).call()?.body_mut().read_to_string()?)
+}
+
+fn metric(text: &str, name: &str) -> f64 {
+    text.lines()
+        .find(|l| l.starts_with(name) && l[name.len()..].starts_with(' '))
+        .and_then(|l| l.rsplit(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0.0)
+}
+
+/// CPU ticks (user + system) and resident memory of a process.
+fn proc_stats(pid: u32) -> (f64, f64) {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
+    // Fields after the command name in parentheses.
+    let after = stat.rsplit(')').next().unwrap_or("");
+    let f: Vec<&str> = after.split_whitespace().collect();
+    let ticks = f.get(11).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0)
+        + f.get(12).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
+    let rss_kib = status
+        .lines()
+        .find(|l| l.starts_with("VmRSS:"))
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|v| v.parse::<f64>().ok())
+        .unwrap_or(0.0);
+    // USER_HZ is 100 on Linux.
+    (ticks / 100.0, rss_kib / 1024.0)
+}
+
+/// The twin document and transfer of the scenario.
+fn twin_and_transfer(scenario: &Value, seconds: f64) -> anyhow::Result<(Value, Value)> {
+    let motion = match scenario["sea"]["kind"].as_str() {
+        Some("regular") => json!({"kind": "regular", "waves": scenario["sea"]["waves"]}),
+        _ => json!({"kind": "still"}),
+    };
+    let twin = json!({
+        "name": "bench", "vessel": "bench",
+        "model": scenario["model"], "initial_q": scenario["initial"]["q"], "motion": motion,
+        "controller": scenario["controller"], "step_s": scenario.get("step_s").cloned().unwrap_or(json!(0.001)),
+        "record_hz": 20.0, "telemetry_hz": 20.0,
+    });
+    // Move the first actuated coordinate a little: a transfer that keeps
+    // the controller busy for the whole run.
+    let kind = scenario["model"]["kind"].as_str().context("model.kind")?;
+    let plant = cranetwin_dynamics::spec::ModelSpec::thesis(kind)
+        .context("model kind")?
+        .build()
+        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    let (i, c) = plant
+        .coordinates()
+        .iter()
+        .enumerate()
+        .find(|(_, c)| c.actuated)
+        .context("an actuated coordinate")?;
+    let here = scenario["initial"]["q"][i].as_f64().unwrap_or(0.0);
+    let step = if c.unit == "rad" { 0.1 } else { 1.0 };
+    let transfer = json!({"target": {c.name: here + step}, "planner": {"kind": "smooth_step", "duration_s": seconds / 2.0},
+                          "settle_s": seconds / 2.0, "pace": "realtime"});
+    Ok((twin, transfer))
+}
+
+pub fn capacity(
+    scenario_path: &Path,
+    counts: &[usize],
+    seconds: f64,
+    workers: Option<usize>,
+) -> anyhow::Result<Vec<CapacityPoint>> {
+    let scenario: Value = serde_json::from_str(
+        &std::fs::read_to_string(scenario_path)
+            .with_context(|| scenario_path.display().to_string())?,
+    )?;
+    let control_period_s = scenario["controller"]["period_s"].as_f64().unwrap_or(1e-3);
+    let (twin_doc, transfer) = twin_and_transfer(&scenario, seconds)?;
+    let mut out = Vec::new();
+    for &n in counts {
+        let dir: PathBuf = std::env::temp_dir().join(format!(
+            "cranetwin-bench-service-{}-{n}",
+            std::process::id()
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir)?;
+        let svc = start(&dir, workers)?;
+        let agent = agent();
+        let mut twins = Vec::with_capacity(n);
+        for _ in 0..n {
+            let t = post(&agent, &format!("{}/api/v1/twins", svc.base), &twin_doc)?;
+            twins.push(t["id"].as_str().unwrap_or_default().to_string());
+        }
+        let pid = svc.child.id();
+        let (cpu0, _) = proc_stats(pid);
+        let wall0 = Instant::now();
+        let mut runs = Vec::with_capacity(n);
+        for id in &twins {
+            let r = post(
+                &agent,
+                &format!("{}/api/v1/twins/{id}/transfers", svc.base),
+                &transfer,
+            )?;
+            runs.push(r["run_id"].as_str().unwrap_or_default().to_string());
+        }
+        let mut max_lag: f64 = 0.0;
+        let mut max_stale: f64 = 0.0;
+        let mut rss: f64 = 0.0;
+        let steps0 = metric(
+            &get_text(&agent, &format!("{}/metrics", svc.base))?,
+            "cranetwin_steps_total",
+        );
+        // Sample once a second while the runs last.
+        while wall0.elapsed().as_secs_f64() < seconds + 1.0 {
+            std::thread::sleep(Duration::from_secs(1));
+            let m = get_text(&agent, &format!("{}/metrics", svc.base))?;
+            max_lag = max_lag.max(metric(&m, "cranetwin_realtime_lag_seconds"));
+            max_stale = max_stale.max(metric(&m, "cranetwin_realtime_staleness_seconds"));
+            rss = rss.max(proc_stats(pid).1);
+            if metric(&m, "cranetwin_runs_active") == 0.0 {
+                break;
+            }
+        }
+        // Wait for the stragglers of an overloaded count.
+        let deadline = Instant::now() + Duration::from_secs_f64(seconds * 4.0 + 30.0);
+        loop {
+            let m = get_text(&agent, &format!("{}/metrics", svc.base))?;
+            if metric(&m, "cranetwin_runs_active") == 0.0 || Instant::now() > deadline {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(500));
+        }
+        let wall = wall0.elapsed().as_secs_f64();
+        let (cpu1, _) = proc_stats(pid);
+        let m = get_text(&agent, &format!("{}/metrics", svc.base))?;
+        let late = metric(&m, "cranetwin_late_batches_total") as u64;
+        let steps = metric(&m, "cranetwin_steps_total") - steps0;
+        let commits = metric(&m, "cranetwin_store_commit_seconds_count");
+        let commit_sum = metric(&m, "cranetwin_store_commit_seconds_sum");
+        let mut faulted = 0;
+        for r in &runs {
+            let doc: Value =
+                serde_json::from_str(&get_text(&agent, &format!("{}/api/v1/runs/{r}", svc.base))?)?;
+            if doc["status"] != "finished" {
+                faulted += 1;
+            }
+        }
+        let point = CapacityPoint {
+            twins: n,
+            seconds,
+            control_period_s,
+            max_lag_s: max_lag,
+            max_staleness_s: max_stale,
+            late_batches: late,
+            faulted_runs: faulted,
+            keeps_real_time: faulted == 0 && max_lag <= control_period_s,
+            cpu_cores: (cpu1 - cpu0) / wall,
+            rss_mib: rss,
+            steps_per_s: steps / wall,
+            store_commit_mean_ms: if commits > 0.0 {
+                commit_sum / commits * 1e3
+            } else {
+                0.0
+            },
+        };
+        eprintln!("{}", serde_json::to_string(&point)?);
+        out.push(point);
+        drop(svc);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    Ok(out)
+}

@@ -33,8 +33,8 @@
 //! The internal states `u`, `w`, `ẇ` are advanced by explicit Euler in
 //! `substeps` per sample with the measured `s` held.
 
-use cranetwin_dynamics::{CraneModel, Plant, VesselState};
-use nalgebra::{DMatrix, DVector, SVector};
+use cranetwin_dynamics::{CraneModel, Plant};
+use nalgebra::{DMatrix, DVector};
 
 use crate::controller::{switching, ControlError, Controller, Measurement, Setpoint};
 use crate::nominal::{nominal_terms, sv_to_dv};
@@ -168,43 +168,6 @@ impl<M: CraneModel<N>, const N: usize> SecondOrderSlidingMode<M, N> {
             signals: vec![0.0; 4 * m],
         })
     }
-
-    /// Ground-frame sway and its rate, and `J = ∂δ/∂q` (2 × N), by central
-    /// differences (the sway is a smooth function of `q` and the pose).
-    fn ground_sway(
-        &self,
-        q: &SVector<f64, N>,
-        qd: &SVector<f64, N>,
-        v: &VesselState,
-    ) -> ([f64; 2], [f64; 2], DMatrix<f64>) {
-        let h = 1e-6;
-        let d0 = self.model.ground_sway(q, v);
-        let moved = |sgn: f64| {
-            let mut vv = *v;
-            let p = v.pose.to_array();
-            let r = v.rate.to_array();
-            vv.pose = cranetwin_dynamics::Pose6::from_array(std::array::from_fn(|i| {
-                p[i] + sgn * h * r[i]
-            }));
-            self.model.ground_sway(&(q + qd * (sgn * h)), &vv)
-        };
-        let (p, n) = (moved(1.0), moved(-1.0));
-        let rate = [(p[0] - n[0]) / (2.0 * h), (p[1] - n[1]) / (2.0 * h)];
-        let mut j = DMatrix::zeros(2, N);
-        for k in 0..N {
-            let mut qp = *q;
-            let mut qn = *q;
-            qp[k] += h;
-            qn[k] -= h;
-            let (a, b) = (
-                self.model.ground_sway(&qp, v),
-                self.model.ground_sway(&qn, v),
-            );
-            j[(0, k)] = (a[0] - b[0]) / (2.0 * h);
-            j[(1, k)] = (a[1] - b[1]) / (2.0 * h);
-        }
-        (d0, rate, j)
-    }
 }
 
 impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<M, N> {
@@ -241,7 +204,9 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
         let mut ed = sv_to_dv(&(m.qd - r.qd));
         let mut qdd_per_u = c_full.clone();
         if g_.sway == SwayFrame::Ground {
-            let (d, dd, j) = self.ground_sway(&m.q, &m.qd, &vessel);
+            // δ, δ̇ and ∂δ/∂q exactly (forward-mode AD).
+            let (d, dd, j) = self.model.ground_sway_jacobian(&m.q, &m.qd, &vessel);
+            let j = DMatrix::from_fn(2, N, |r, c| j[(r, c)]);
             let jc = &j * &c_full; // 2 × m
             for (k, &i) in una.iter().enumerate() {
                 e[i] = d[k];

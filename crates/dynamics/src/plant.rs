@@ -24,7 +24,7 @@
 //! derivative is `a0` (and `d²R/ds²` for the rotors).
 
 use nalgebra::{Const, Matrix3, SMatrix, SVector, Vector3, U1};
-use num_dual::{Dual2, DualNum, DualVec};
+use num_dual::{Dual2, Dual64, DualNum, DualVec};
 
 use crate::error::{ParamError, StepError};
 use crate::forces::{CoulombLaw, Friction, WindDrag, WindLoad};
@@ -574,6 +574,74 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     }
 }
 
+impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
+    /// Ground-frame sway `δ`, its rate `δ̇` and its Jacobian `∂δ/∂q`
+    /// (2 × N), exactly, by forward-mode AD: one pass with `N` directions
+    /// for `∂δ/∂q` and one along the motion (`q̇`, the pose rate) for `δ̇`,
+    /// instead of `2N + 3` evaluations of [`Self::ground_sway`] for central
+    /// differences. The values agree with [`Self::ground_sway`] (tested).
+    pub fn ground_sway_jacobian(
+        &self,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        vessel: &VesselState,
+    ) -> ([f64; 2], [f64; 2], SMatrix<f64, 2, N>) {
+        type Jet<const N: usize> = DualVec<f64, f64, Const<N>>;
+        let pose = vessel.pose.to_array();
+        let q_a: SVector<Jet<N>, N> = SVector::from_fn(|i, _| Jet::from_re(q[i]).derivative(i));
+        let pose_a: [Jet<N>; 6] = std::array::from_fn(|i| Jet::from_re(pose[i]));
+        let d_a = self.sway_of(&q_a, &pose_a);
+        let mut jac = SMatrix::<f64, 2, N>::zeros();
+        for (r, d) in d_a.iter().enumerate() {
+            let e = d.eps.unwrap_generic(Const::<N>, U1);
+            for k in 0..N {
+                jac[(r, k)] = e[k];
+            }
+        }
+        let rate = vessel.rate.to_array();
+        let q_b: SVector<Dual64, N> = SVector::from_fn(|i, _| Dual64::new(q[i], qd[i]));
+        let pose_b: [Dual64; 6] = std::array::from_fn(|i| Dual64::new(pose[i], rate[i]));
+        let d_b = self.sway_of(&q_b, &pose_b);
+        ([d_a[0].re, d_a[1].re], [d_b[0].eps, d_b[1].eps], jac)
+    }
+
+    /// [`Self::ground_sway`] over any scalar (no clamping of the `asin`
+    /// argument below 1: an exactly vertical radial axis is the only way
+    /// past it, and it is handled by value).
+    fn sway_of<S: DualNum<f64> + Copy>(&self, q: &SVector<S, N>, pose: &[S; 6]) -> [S; 2] {
+        let mut b = Bodies::<S>::zeros();
+        self.model.kinematics(q, &mut b);
+        let rot = rotation_zyx(pose[3], pose[4], pose[5]);
+        let top = rot * b.suspension.in_vessel + b.suspension.in_world;
+        let payload = &b.points[M::PAYLOAD];
+        let bottom = rot * payload.in_vessel + payload.in_world;
+        let dp = bottom - top;
+        let radial = rot * b.radial_in_vessel;
+        let (zero, one) = (S::zero(), S::one());
+        let rn = (radial[0] * radial[0] + radial[1] * radial[1]).sqrt();
+        let (rx, ry) = if rn.re() < 1e-12 {
+            (one, zero)
+        } else {
+            (radial[0] / rn, radial[1] / rn)
+        };
+        // t̂ = ẑ × r̂.
+        let (tx, ty) = (-ry, rx);
+        let len = (dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2]).sqrt();
+        let delta1 = (dp[0] * tx + dp[1] * ty).atan2(-dp[2]);
+        let delta2 = if len.re() > 0.0 {
+            let x = (dp[0] * rx + dp[1] * ry) / len;
+            if x.re().abs() < 1.0 {
+                x.asin()
+            } else {
+                S::from(x.re().signum() * std::f64::consts::FRAC_PI_2)
+            }
+        } else {
+            zero
+        };
+        [delta1, delta2]
+    }
+}
+
 /// `[pose, rate, acceleration]` as arrays.
 pub fn vessel_arrays(v: &VesselState) -> [[f64; 6]; 3] {
     [
@@ -654,4 +722,93 @@ pub fn solve_spd<S: DualNum<f64> + Copy, const N: usize>(
         }
     }
     Some(x)
+}
+
+#[cfg(test)]
+mod sway_jacobian_tests {
+    use super::*;
+    use crate::spec::{AnyPlant, ModelSpec};
+    use crate::vessel::Pose6;
+
+    fn check<M: CraneModel<N>, const N: usize>(p: &Plant<M, N>, q: SVector<f64, N>) {
+        let qd = SVector::<f64, N>::from_fn(|i, _| 0.1 + 0.05 * i as f64);
+        let v = VesselState {
+            pose: Pose6 {
+                heave: 0.3,
+                roll: 0.05,
+                pitch: -0.03,
+                yaw: 0.02,
+                ..Pose6::ZERO
+            },
+            rate: Pose6 {
+                heave: 0.2,
+                roll: -0.04,
+                pitch: 0.01,
+                yaw: 0.0,
+                ..Pose6::ZERO
+            },
+            acceleration: Pose6::ZERO,
+        };
+        let (d, dd, j) = p.ground_sway_jacobian(&q, &qd, &v);
+        let d0 = p.ground_sway(&q, &v);
+        for r in 0..2 {
+            assert!(
+                (d[r] - d0[r]).abs() < 1e-14,
+                "{} δ{}: {} vs {}",
+                M::KIND,
+                r + 1,
+                d[r],
+                d0[r]
+            );
+        }
+        // Central differences of the f64 sway, step 1e-6: agreement to 1e-8.
+        let h = 1e-6;
+        for k in 0..N {
+            let (mut qp, mut qn) = (q, q);
+            qp[k] += h;
+            qn[k] -= h;
+            let (a, b) = (p.ground_sway(&qp, &v), p.ground_sway(&qn, &v));
+            for r in 0..2 {
+                let fd = (a[r] - b[r]) / (2.0 * h);
+                assert!(
+                    (j[(r, k)] - fd).abs() < 1e-8,
+                    "{} ∂δ{}/∂q{k}: {} vs {fd}",
+                    M::KIND,
+                    r + 1,
+                    j[(r, k)]
+                );
+            }
+        }
+        let moved = |s: f64| {
+            let mut w = v;
+            w.pose = Pose6::from_array(std::array::from_fn(|i| {
+                v.pose.to_array()[i] + s * h * v.rate.to_array()[i]
+            }));
+            p.ground_sway(&(q + qd * (s * h)), &w)
+        };
+        let (a, b) = (moved(1.0), moved(-1.0));
+        for r in 0..2 {
+            let fd = (a[r] - b[r]) / (2.0 * h);
+            assert!(
+                (dd[r] - fd).abs() < 1e-8,
+                "{} δ̇{}: {} vs {fd}",
+                M::KIND,
+                r + 1,
+                dd[r]
+            );
+        }
+    }
+
+    #[test]
+    fn exact_sway_jacobian_agrees_with_the_sway_and_its_differences() {
+        for kind in ["gantry_2d", "gantry_3d", "boom_2d", "boom_3d"] {
+            match ModelSpec::thesis(kind).unwrap().build().unwrap() {
+                AnyPlant::Gantry2d(p) => check(&p, SVector::from([1.0, 7.0, 0.1])),
+                AnyPlant::Gantry3d(p) => check(&p, SVector::from([1.0, 7.0, 0.1, -0.05])),
+                AnyPlant::Boom2d(p) => check(&p, SVector::from([0.8, 10.0, 0.1])),
+                AnyPlant::Boom3d(p) => check(&p, SVector::from([0.3, 0.6, 10.0, 0.1, -0.05])),
+                _ => unreachable!(),
+            }
+        }
+    }
 }

@@ -284,3 +284,98 @@ pub fn capacity(
     }
     Ok(out)
 }
+
+#[derive(Debug, Serialize)]
+pub struct FetchReport {
+    pub simulated_s: f64,
+    pub samples: u64,
+    pub channels: usize,
+    /// Wall time of the one-hour simulation, s.
+    pub simulate_wall_s: f64,
+    /// Median over the repeats, ms, through HTTP.
+    pub decimated_2000_json_ms: f64,
+    pub full_json_ms: f64,
+    pub full_csv_ms: f64,
+    pub full_csv_bytes: usize,
+    pub database_bytes: u64,
+}
+
+fn timed(agent: &ureq::Agent, url: &str, repeats: usize) -> anyhow::Result<(f64, usize)> {
+    let mut times = Vec::with_capacity(repeats);
+    let mut bytes = 0;
+    for _ in 0..repeats {
+        let t0 = Instant::now();
+        let text = get_text(agent, url)?;
+        times.push(t0.elapsed().as_secs_f64() * 1e3);
+        bytes = text.len();
+    }
+    times.sort_by(f64::total_cmp);
+    Ok((times[times.len() / 2], bytes))
+}
+
+/// A run of `seconds` stored at 20 Hz (a simulation through the API, as
+/// fast as it goes), then its trajectory fetched over HTTP: decimated to
+/// 2,000 points, in full as JSON and as CSV.
+pub fn trajectory_fetch(seconds: f64, repeats: usize) -> anyhow::Result<FetchReport> {
+    let dir = std::env::temp_dir().join(format!("cranetwin-bench-fetch-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir)?;
+    let svc = start(&dir, None)?;
+    let agent = agent();
+    // The 2-D offshore gantry under PID holding its load on the thesis's
+    // chapter-5 sea, 1 ms steps, every 50th step stored.
+    let scenario = json!({
+        "name": "one-hour", "model": {"kind": "gantry_2d"}, "initial": {"q": [0.0, 7.0, 0.0]},
+        "duration_s": seconds, "step_s": 0.001, "record_every": 50,
+        "sea": {"kind": "regular", "waves": {
+            "heave": [{"amplitude": 0.02, "angular_frequency_rad_s": 1.25, "phase_rad": 0.0}],
+            "roll": [{"amplitude": 0.05, "angular_frequency_rad_s": 1.0, "phase_rad": 0.0}]}},
+        "reference": [{"kind": "hold", "value": 0.0}, {"kind": "hold", "value": 7.0}, {"kind": "hold", "value": 0.0}],
+        "controller": {"period_s": 0.01, "law": {"kind": "pid", "gains": [
+            {"kp": 40000.0, "ki": 1000.0, "kd": 30000.0}, {"kp": 400000.0, "ki": 10000.0, "kd": 200000.0}]}}
+    });
+    let t0 = Instant::now();
+    let accepted = post(
+        &agent,
+        &format!("{}/api/v1/simulations", svc.base),
+        &json!({"scenario": scenario, "pace": "fast"}),
+    )?;
+    let run = accepted["run_id"].as_str().unwrap_or_default().to_string();
+    let doc = loop {
+        let doc: Value = serde_json::from_str(&get_text(
+            &agent,
+            &format!("{}/api/v1/runs/{run}", svc.base),
+        )?)?;
+        if doc["status"] != "running" {
+            break doc;
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let simulate_wall_s = t0.elapsed().as_secs_f64();
+    if doc["status"] != "finished" {
+        bail!("the one-hour run ended {}", doc["status"]);
+    }
+    let base = format!("{}/api/v1/runs/{run}/trajectory", svc.base);
+    let (decimated, _) = timed(&agent, &format!("{base}?max_points=2000"), repeats)?;
+    let (full_json, _) = timed(&agent, &base, repeats)?;
+    let (full_csv, csv_bytes) = timed(&agent, &format!("{base}?format=csv"), repeats)?;
+    let database_bytes = ["bench.db", "bench.db-wal"]
+        .iter()
+        .filter_map(|f| std::fs::metadata(dir.join(f)).ok())
+        .map(|m| m.len())
+        .sum();
+    let report = FetchReport {
+        simulated_s: doc["simulated_s"].as_f64().unwrap_or(0.0),
+        samples: doc["sample_count"].as_u64().unwrap_or(0),
+        channels: doc["columns"].as_array().map(|c| c.len()).unwrap_or(0),
+        simulate_wall_s,
+        decimated_2000_json_ms: decimated,
+        full_json_ms: full_json,
+        full_csv_ms: full_csv,
+        full_csv_bytes: csv_bytes,
+        database_bytes,
+    };
+    drop(svc);
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(report)
+}

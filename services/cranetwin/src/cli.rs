@@ -128,6 +128,14 @@ pub enum BenchCommand {
         #[arg(long)]
         workers: Option<usize>,
     },
+    /// Trajectory fetch over HTTP: a run of SECONDS stored at 20 Hz, then
+    /// fetched decimated to 2,000 points, in full as JSON and as CSV.
+    Trajectory {
+        #[arg(long, default_value_t = 3600.0)]
+        seconds: f64,
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+    },
 }
 
 fn read_input(path: Option<PathBuf>) -> anyhow::Result<String> {
@@ -250,6 +258,13 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }
             let points = crate::bench_service::capacity(&scenario, &twins, seconds, workers)?;
             writeln!(out, "{}", serde_json::to_string_pretty(&points)?)?;
+        }
+        Command::Bench(BenchCommand::Trajectory { seconds, repeats }) => {
+            if !(seconds.is_finite() && seconds >= 1.0) || repeats == 0 {
+                anyhow::bail!("--seconds must be at least 1 and --repeats at least 1");
+            }
+            let report = crate::bench_service::trajectory_fetch(seconds, repeats)?;
+            writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
         }
     }
     Ok(ExitCode::SUCCESS)

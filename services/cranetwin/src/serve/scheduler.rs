@@ -26,8 +26,11 @@ use cranetwin_store::{RunFinish, RunStatus as StoredStatus, WriterHandle};
 const TICK: Duration = Duration::from_micros(500);
 /// Wall time a fast run may take per tick before the others get a turn.
 const FAST_SLICE: Duration = Duration::from_millis(4);
-/// Recorded rows are handed to the writer at least this often.
-const FLUSH_EVERY: Duration = Duration::from_millis(250);
+/// Recorded rows are handed to the writer at least this often. With the
+/// writer's 250 ms commits, a crash loses at most 0.75 s of samples; each
+/// hand-off is one chunk row in the store, so fewer hand-offs are fewer
+/// statements per commit.
+const FLUSH_EVERY: Duration = Duration::from_millis(500);
 
 /// What happened to a run, for the lifecycle task (store, events).
 #[derive(Debug)]

@@ -183,6 +183,39 @@ fn every_model_and_controller_runs_as_a_twin_and_as_a_simulation() {
                           "planner": {"kind": "smooth_step", "duration_s": 3.0}, "settle_s": 1.0, "pace": "fast"});
         runs.push((name.clone(), start_transfer(&svc, &twin, &body), false));
     }
+    // The baselines and the first-order SMC, which no thesis scenario
+    // file uses, on the laboratory gantry.
+    for law in [
+        json!({"kind": "smc", "gamma": [[1.0, 0.5]], "lambda": [[40.0, -10.0]], "phi": [[20.0]],
+               "uncertainty_bound": 2.0, "eta": 0.5, "boundary_layer": 0.02}),
+        json!({"kind": "lqr", "operating_q": [0.0, 0.0], "q_diag": [100.0, 100.0, 1.0, 1.0], "r_diag": [0.01]}),
+        json!({"kind": "pid", "gains": [{"kp": 100.0, "ki": 1.0, "kd": 40.0}]}),
+        json!({"kind": "open_loop"}),
+    ] {
+        let kind = law["kind"].as_str().unwrap().to_string();
+        laws.insert(kind.clone());
+        let twin = create_twin(
+            &svc,
+            &json!({"name": kind, "vessel": "lab", "model": {"kind": "lab_gantry_2d"}, "initial_q": [0.0, 0.0],
+                    "controller": {"period_s": 0.001, "law": law}}),
+        );
+        let body = json!({"target": {"x": 0.5}, "planner": {"kind": "jerk_limited", "max_velocity": 0.5,
+                          "max_acceleration": 0.5, "max_jerk": 2.0, "zv_shaping": true}, "settle_s": 2.0, "pace": "fast"});
+        runs.push((kind, start_transfer(&svc, &twin, &body), false));
+    }
+    for law in [
+        "open_loop",
+        "pid",
+        "lqr",
+        "smc",
+        "afsmc",
+        "super_twisting",
+        "mr_smc_lqr",
+        "mr_smc_lmi",
+        "smc2",
+    ] {
+        assert!(laws.contains(law), "{law} missing from {laws:?}");
+    }
     assert_eq!(models.len(), 6, "{models:?}");
     for law in [
         "afsmc",

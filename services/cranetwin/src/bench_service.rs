@@ -116,7 +116,13 @@ fn post(agent: &ureq::Agent, url: &str, body: &Value) -> anyhow::Result<Value> {
 }
 
 fn get_text(agent: &ureq::Agent, url: &str) -> anyhow::Result<String> {
-    Ok(agent.get(url).call()?.body_mut().with_config().limit(1 << 31).read_to_string()?)
+    Ok(agent
+        .get(url)
+        .call()?
+        .body_mut()
+        .with_config()
+        .limit(1 << 31)
+        .read_to_string()?)
 }
 
 fn metric(text: &str, name: &str) -> f64 {

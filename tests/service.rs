@@ -594,9 +594,12 @@ fn zenoh_carries_telemetry_events_status_and_a_live_feed() {
         let publisher = session.declare_publisher(feed_key.clone()).await.unwrap();
         tokio::time::sleep(Duration::from_millis(500)).await;
         // The status queryable answers with the twin's document.
-        let replies = session.get(doc["keys"]["status"].as_str().unwrap()).await.unwrap();
+        // A query on a wildcard finds it, under its own key.
+        let replies = session.get("cranetwin/mv-zenoh/*/status").await.unwrap();
         let reply = tokio::time::timeout(Duration::from_secs(5), replies.recv_async()).await.unwrap().unwrap();
-        let status: Value = serde_json::from_slice(&reply.result().unwrap().payload().to_bytes()).unwrap();
+        let answer = reply.result().unwrap();
+        assert_eq!(answer.key_expr().as_str(), doc["keys"]["status"].as_str().unwrap());
+        let status: Value = serde_json::from_slice(&answer.payload().to_bytes()).unwrap();
         assert_eq!(status["id"], twin);
         assert_eq!(status["state"], "idle");
         // Feed at 20 Hz, with a NaN (null) and a duplicate among them.

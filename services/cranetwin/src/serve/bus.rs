@@ -86,12 +86,15 @@ impl Bus {
             )
         };
         let answering = twin.clone();
+        // Replies carry the twin's own key, so that a query on a wildcard
+        // (`cranetwin/<vessel>/*/status`) tells the twins apart.
+        let reply_key = status_key.clone();
         let status = self
             .session
             .declare_queryable(status_key)
             .callback(move |query| {
                 let doc = serde_json::to_vec(&answering.document()).unwrap_or_default();
-                let _ = query.reply(query.key_expr().clone(), doc).wait();
+                let _ = query.reply(reply_key.as_str(), doc).wait();
             })
             .wait()
             .map_err(|e| format!("zenoh queryable: {e}"))?;

@@ -228,7 +228,25 @@ fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
                 finish(job, StoredStatus::Cancelled, None, &sinks);
                 continue;
             }
-            let status = advance(job, &sinks, &mut max_lag, &mut max_stale);
+            // A bug that panics inside one run ends that run as faulted; the
+            // worker and the other runs go on.
+            let stepped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                advance(job, &sinks, &mut max_lag, &mut max_stale)
+            }));
+            let status = match stepped {
+                Ok(s) => s,
+                Err(panic) => {
+                    let what = panic
+                        .downcast_ref::<&str>()
+                        .map(|s| s.to_string())
+                        .or_else(|| panic.downcast_ref::<String>().cloned())
+                        .unwrap_or_default();
+                    let job = jobs.swap_remove(i);
+                    let reason = format!("internal error: the run panicked ({what})");
+                    finish(job, StoredStatus::Faulted, Some(reason), &sinks);
+                    continue;
+                }
+            };
             if job.run.pace == Pace::Fast {
                 any_fast = true;
             }

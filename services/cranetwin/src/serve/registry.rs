@@ -13,6 +13,7 @@ use cranetwin_api::feed::{MotionSample, RejectReason};
 use cranetwin_api::rest::{
     FeedCounters, MotionSource, Pace, Twin, TwinCreate, TwinKeys, TwinState,
 };
+use cranetwin_twin::track::TrackSample;
 use serde::{Deserialize, Serialize};
 use tokio::sync::broadcast;
 
@@ -161,6 +162,21 @@ pub static FEED_REJECTED: [AtomicU64; 6] = [const { AtomicU64::new(0) }; 6];
 
 pub fn reason_index(r: RejectReason) -> usize {
     RejectReason::ALL.iter().position(|x| *x == r).unwrap_or(0)
+}
+
+/// A feed sample in a run's time (`epoch_s`: the sender-clock time of run
+/// time 0).
+pub fn track_sample(s: &MotionSample, epoch_s: f64) -> TrackSample {
+    TrackSample {
+        t: s.time_s - epoch_s,
+        pose: [s.heave_m, s.roll_rad, s.pitch_rad, s.yaw_rad],
+        rate: s
+            .rates
+            .map(|r| [r.heave_m_s, r.roll_rad_s, r.pitch_rad_s, r.yaw_rad_s]),
+        acceleration: s
+            .accelerations
+            .map(|a| [a.heave_m_s2, a.roll_rad_s2, a.pitch_rad_s2, a.yaw_rad_s2]),
+    }
 }
 
 pub fn keys(vessel: &str, id: &str, motion: &MotionSource) -> TwinKeys {

@@ -15,11 +15,10 @@ use std::time::{Duration, Instant};
 use cranetwin_api::feed::MotionSample;
 use cranetwin_api::rest::{Pace, TwinState};
 use cranetwin_twin::metrics::MetricsAccumulator;
-use cranetwin_twin::track::TrackSample;
 use cranetwin_twin::{StepStatus, TwinStepper};
 
 use super::bus::{BusHandle, BusMsg};
-use super::registry::{ActiveRun, LiveMessage, TwinEntry};
+use super::registry::{track_sample, ActiveRun, LiveMessage, TwinEntry};
 use cranetwin_store::{RunFinish, RunStatus as StoredStatus, WriterHandle};
 
 /// How often a worker wakes when all its runs are paced.
@@ -295,16 +294,7 @@ fn advance(job: &mut Job, sinks: &Sinks, max_lag: &mut f64, max_stale: &mut f64)
     if job.twin.is_some() {
         job.run.inbox_drain(&mut job.feed);
         for s in job.feed.drain(..) {
-            let sample = TrackSample {
-                t: s.time_s - job.epoch_s,
-                pose: [s.heave_m, s.roll_rad, s.pitch_rad, s.yaw_rad],
-                rate: s
-                    .rates
-                    .map(|r| [r.heave_m_s, r.roll_rad_s, r.pitch_rad_s, r.yaw_rad_s]),
-                acceleration: s
-                    .accelerations
-                    .map(|a| [a.heave_m_s2, a.roll_rad_s2, a.pitch_rad_s2, a.yaw_rad_s2]),
-            };
+            let sample = track_sample(&s, job.epoch_s);
             // Order and duplicates were checked on arrival; a run without a
             // live feed ignores samples.
             let _ = job.stepper.push_motion(sample);
@@ -477,14 +467,7 @@ fn finish(mut job: Job, status: StoredStatus, fault: Option<String>, sinks: &Sin
         job.pending.extend_from_slice(&job.row);
     }
     flush(&mut job, sinks);
-    let fault_value = job
-        .stepper
-        .fault()
-        .cloned()
-        .map(|f| cranetwin_twin::run::Fault {
-            t_s: f.t_s,
-            reason: f.reason,
-        });
+    let fault_value = job.stepper.fault().cloned();
     let metrics = job.acc.finish(
         &job.scenario_name,
         job.stepper.layout(),

@@ -17,7 +17,7 @@ use cranetwin_api::rest::{
     Twin, TwinCreate, TwinList, TwinState, TwinUpdate,
 };
 use cranetwin_twin::metrics::MetricsAccumulator;
-use cranetwin_twin::track::{TrackSample, VesselTrack};
+use cranetwin_twin::track::VesselTrack;
 use cranetwin_twin::LiveFeed;
 use serde::Deserialize;
 use tokio_stream::wrappers::BroadcastStream;
@@ -27,7 +27,7 @@ use utoipa::IntoParams;
 use super::{ApiJson, ApiQuery, AppStateRef};
 use crate::serve::error::ApiError;
 use crate::serve::plan;
-use crate::serve::registry::{ActiveRun, StoredTwin, TwinEntry};
+use crate::serve::registry::{track_sample, ActiveRun, StoredTwin, TwinEntry};
 use crate::serve::scheduler::Job;
 use crate::serve::store_state;
 use cranetwin_store::{self as store, new_id, now_ms, NewRun, NewTwin, RunKind, TwinFilter};
@@ -302,16 +302,7 @@ pub async fn transfer(
             }
             let mut track = VesselTrack::live(2.0 + timeout_s);
             for s in &i.recent {
-                let _ = track.push(TrackSample {
-                    t: s.time_s - epoch_s,
-                    pose: [s.heave_m, s.roll_rad, s.pitch_rad, s.yaw_rad],
-                    rate: s
-                        .rates
-                        .map(|r| [r.heave_m_s, r.roll_rad_s, r.pitch_rad_s, r.yaw_rad_s]),
-                    acceleration: s
-                        .accelerations
-                        .map(|a| [a.heave_m_s2, a.roll_rad_s2, a.pitch_rad_s2, a.yaw_rad_s2]),
-                });
+                let _ = track.push(track_sample(s, epoch_s));
             }
             Some(LiveFeed {
                 track,

@@ -93,11 +93,10 @@ pub struct SecondOrderSlidingMode<M, const N: usize> {
     sigma_m: DVector<f64>,
     sigma_prev: DVector<f64>,
     sigma_dir: Vec<f64>,
-    /// Work vectors of the substeps: σ, s_w, the bracket of (6.17), u̇.
+    /// State of the substeps between samples: σ, s_w, the bracket of (6.17).
     sigma: DVector<f64>,
     s_w: DVector<f64>,
     rhs: DVector<f64>,
-    u_dot: DVector<f64>,
     last_t: Option<f64>,
     signals: Vec<f64>,
 }
@@ -163,7 +162,6 @@ impl<M: CraneModel<N>, const N: usize> SecondOrderSlidingMode<M, N> {
             sigma: DVector::zeros(m),
             s_w: DVector::zeros(m),
             rhs: DVector::zeros(m),
-            u_dot: DVector::zeros(m),
             last_t: None,
             signals: vec![0.0; 4 * m],
         })
@@ -246,36 +244,77 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
             self.s_w[i] = self.w_dot[i] + g_.lambda_w[i] * self.w[i];
         }
         if h > 0.0 {
+            // The substeps on stack arrays: `substeps` (20 in the thesis
+            // scenarios) passes per sample, each a few flops per input; the
+            // dynamic-size vector operations cost more than the arithmetic.
+            const MAXA: usize = 4;
+            debug_assert!(ma <= MAXA);
+            let mut gi = [[0.0; MAXA]; MAXA];
+            for (i, row) in gi.iter_mut().enumerate().take(ma) {
+                for (j, g) in row.iter_mut().enumerate().take(ma) {
+                    *g = g_inv[(i, j)];
+                }
+            }
+            let load = |v: &DVector<f64>| {
+                let mut a = [0.0; MAXA];
+                a[..ma].copy_from_slice(v.as_slice());
+                a
+            };
+            let (mut w, mut w_dot, mut u) = (load(&self.w), load(&self.w_dot), load(&self.u));
+            let (mut sig, mut sig_m, mut sig_prev) = (
+                load(&self.sigma),
+                load(&self.sigma_m),
+                load(&self.sigma_prev),
+            );
+            let mut s_w = load(&self.s_w);
+            let mut rhs = [0.0; MAXA];
             for _ in 0..g_.substeps {
                 for i in 0..ma {
-                    let sigma = s[i] - self.w[i];
-                    let diff = sigma - self.sigma_prev[i];
+                    let sigma = s[i] - w[i];
+                    let diff = sigma - sig_prev[i];
                     let dir = diff.signum();
                     if extremal
                         && diff != 0.0
                         && self.sigma_dir[i] != 0.0
                         && dir != self.sigma_dir[i]
                     {
-                        self.sigma_m[i] = self.sigma_prev[i];
+                        sig_m[i] = sig_prev[i];
                     }
                     if diff != 0.0 {
                         self.sigma_dir[i] = dir;
                     }
-                    self.sigma[i] = sigma;
-                    self.sigma_prev[i] = sigma;
-                    self.s_w[i] = self.w_dot[i] + g_.lambda_w[i] * self.w[i];
-                    self.rhs[i] = -g_.lambda_w[i] * self.w_dot[i]
-                        - (g_.xi_m[i] + g_.eta[i]) * switching(self.s_w[i], g_.boundary_layer);
+                    sig[i] = sigma;
+                    sig_prev[i] = sigma;
+                    s_w[i] = w_dot[i] + g_.lambda_w[i] * w[i];
+                    rhs[i] = -g_.lambda_w[i] * w_dot[i]
+                        - (g_.xi_m[i] + g_.eta[i]) * switching(s_w[i], g_.boundary_layer);
                 }
-                self.u_dot.gemv(1.0, &g_inv, &self.rhs, 0.0);
-                self.u.axpy(h, &self.u_dot, 1.0);
                 for i in 0..ma {
-                    let v = (2.0 * g_.psi_m[i] + g_.eta[i])
-                        * switching(self.sigma[i] - 0.5 * self.sigma_m[i], 0.0);
-                    self.w[i] += h * self.w_dot[i];
-                    self.w_dot[i] += h * v;
+                    // u̇ = G⁻¹ rhs, summed in the order of a matrix-vector
+                    // product, then u += h u̇.
+                    let mut du = 0.0;
+                    for (j, r) in rhs.iter().enumerate().take(ma) {
+                        du += gi[i][j] * r;
+                    }
+                    u[i] += h * du;
+                }
+                for i in 0..ma {
+                    let v =
+                        (2.0 * g_.psi_m[i] + g_.eta[i]) * switching(sig[i] - 0.5 * sig_m[i], 0.0);
+                    w[i] += h * w_dot[i];
+                    w_dot[i] += h * v;
                 }
             }
+            let store =
+                |v: &mut DVector<f64>, a: &[f64; MAXA]| v.as_mut_slice().copy_from_slice(&a[..ma]);
+            store(&mut self.w, &w);
+            store(&mut self.w_dot, &w_dot);
+            store(&mut self.u, &u);
+            store(&mut self.sigma, &sig);
+            store(&mut self.sigma_m, &sig_m);
+            store(&mut self.sigma_prev, &sig_prev);
+            store(&mut self.s_w, &s_w);
+            store(&mut self.rhs, &rhs);
         }
         let drift_a = drift.select_rows(act.iter());
         let tau = &g_in_inv * (&self.u - drift_a);

@@ -5,10 +5,12 @@
 //! and samples the service's `/metrics` and `/proc` once a second: the
 //! largest lag of a twin behind the wall clock after its batch and the
 //! longest it waited for its worker, the batches that ended more than a
-//! control period behind, CPU (cores) and resident
-//! memory. A count keeps real time when no twin was ever more than one
-//! control period behind and no run faulted. Telemetry (Zenoh, 20 Hz per
-//! twin) and storage (20 Hz per twin) are on, as in production; nobody
+//! control period behind, CPU (cores) and resident memory; over the whole
+//! run and over the steady window (every twin running, from 2 s after the
+//! ramp of HTTP requests to 1 s before the first run ends). A count keeps
+//! real time when, in the steady window, no twin ended a batch more than
+//! one control period behind, and no run faulted. Telemetry (Zenoh, 20 Hz
+//! per twin) and storage (20 Hz per twin) are on, as in production; nobody
 //! subscribes to the telemetry.
 
 use std::io::{BufRead, BufReader};
@@ -31,6 +33,13 @@ pub struct CapacityPoint {
     pub max_staleness_s: f64,
     /// Paced batches that ended more than one control period behind.
     pub late_batches: u64,
+    /// Time to create the transfers over HTTP, s (the ramp).
+    pub ramp_s: f64,
+    /// The same, in the steady window: every twin running, from 2 s after
+    /// the ramp to 1 s before the first run ends.
+    pub steady_max_lag_s: f64,
+    pub steady_max_staleness_s: f64,
+    pub steady_late_batches: u64,
     pub faulted_runs: usize,
     pub keeps_real_time: bool,
     /// Mean CPU over the run, in cores (2 = both cores of this machine).
@@ -226,16 +235,37 @@ pub fn capacity(
         let mut max_lag: f64 = 0.0;
         let mut max_stale: f64 = 0.0;
         let mut rss: f64 = 0.0;
+        let ramp_s = wall0.elapsed().as_secs_f64();
         let steps0 = metric(
             &get_text(&agent, &format!("{}/metrics", svc.base))?,
             "cranetwin_steps_total",
         );
+        // The steady window: from 2 s after the last transfer started to
+        // 1 s before the first one ends, all twins running.
+        let (steady_from, steady_to) = (ramp_s + 2.0, seconds - 1.0);
+        let (mut steady_lag, mut steady_stale) = (0.0f64, 0.0f64);
+        let mut late_window: Option<(f64, f64)> = None;
         // Sample once a second while the runs last.
         while wall0.elapsed().as_secs_f64() < seconds + 1.0 {
             std::thread::sleep(Duration::from_secs(1));
             let m = get_text(&agent, &format!("{}/metrics", svc.base))?;
-            max_lag = max_lag.max(metric(&m, "cranetwin_realtime_lag_seconds"));
-            max_stale = max_stale.max(metric(&m, "cranetwin_realtime_staleness_seconds"));
+            let t = wall0.elapsed().as_secs_f64();
+            let (lag, stale) = (
+                metric(&m, "cranetwin_realtime_lag_seconds"),
+                metric(&m, "cranetwin_realtime_staleness_seconds"),
+            );
+            max_lag = max_lag.max(lag);
+            max_stale = max_stale.max(stale);
+            // A gauge covers the second before it is read.
+            if t - 1.0 >= steady_from && t <= steady_to {
+                steady_lag = steady_lag.max(lag);
+                steady_stale = steady_stale.max(stale);
+                let late = metric(&m, "cranetwin_late_batches_total");
+                late_window = Some(match late_window {
+                    None => (late, late),
+                    Some((a, _)) => (a, late),
+                });
+            }
             rss = rss.max(proc_stats(pid).1);
             if metric(&m, "cranetwin_runs_active") == 0.0 {
                 break;
@@ -271,9 +301,13 @@ pub fn capacity(
             control_period_s,
             max_lag_s: max_lag,
             max_staleness_s: max_stale,
+            ramp_s,
+            steady_max_lag_s: steady_lag,
+            steady_max_staleness_s: steady_stale,
+            steady_late_batches: late_window.map(|(a, b)| (b - a) as u64).unwrap_or(0),
             late_batches: late,
             faulted_runs: faulted,
-            keeps_real_time: faulted == 0 && max_lag <= control_period_s,
+            keeps_real_time: faulted == 0 && steady_lag <= control_period_s,
             cpu_cores: (cpu1 - cpu0) / wall,
             rss_mib: rss,
             steps_per_s: steps / wall,

@@ -40,6 +40,8 @@ pub struct CapacityPoint {
     pub steady_max_lag_s: f64,
     pub steady_max_staleness_s: f64,
     pub steady_late_batches: u64,
+    /// Paced batches that took a step in the steady window.
+    pub steady_batches: u64,
     pub faulted_runs: usize,
     pub keeps_real_time: bool,
     /// Mean CPU over the run, in cores (2 = both cores of this machine).
@@ -244,7 +246,7 @@ pub fn capacity(
         // 1 s before the first one ends, all twins running.
         let (steady_from, steady_to) = (ramp_s + 2.0, seconds - 1.0);
         let (mut steady_lag, mut steady_stale) = (0.0f64, 0.0f64);
-        let mut late_window: Option<(f64, f64)> = None;
+        let mut late_window: Option<(f64, f64, f64, f64)> = None;
         // Sample once a second while the runs last.
         while wall0.elapsed().as_secs_f64() < seconds + 1.0 {
             std::thread::sleep(Duration::from_secs(1));
@@ -261,9 +263,10 @@ pub fn capacity(
                 steady_lag = steady_lag.max(lag);
                 steady_stale = steady_stale.max(stale);
                 let late = metric(&m, "cranetwin_late_batches_total");
+                let batches = metric(&m, "cranetwin_paced_batches_total");
                 late_window = Some(match late_window {
-                    None => (late, late),
-                    Some((a, _)) => (a, late),
+                    None => (late, late, batches, batches),
+                    Some((a, _, c, _)) => (a, late, c, batches),
                 });
             }
             rss = rss.max(proc_stats(pid).1);
@@ -304,7 +307,8 @@ pub fn capacity(
             ramp_s,
             steady_max_lag_s: steady_lag,
             steady_max_staleness_s: steady_stale,
-            steady_late_batches: late_window.map(|(a, b)| (b - a) as u64).unwrap_or(0),
+            steady_late_batches: late_window.map(|(a, b, _, _)| (b - a) as u64).unwrap_or(0),
+            steady_batches: late_window.map(|(_, _, c, d)| (d - c) as u64).unwrap_or(0),
             late_batches: late,
             faulted_runs: faulted,
             keeps_real_time: faulted == 0 && steady_lag <= control_period_s,

@@ -55,7 +55,18 @@ pub struct SchedulerStats {
     pub max_stale_ns: AtomicU64,
     /// Paced batches that ended more than one control period behind.
     pub late_batches: AtomicU64,
+    /// Paced batches that took at least one step (the denominator of
+    /// `late_batches`).
+    pub paced_batches: AtomicU64,
     pub runs_started: AtomicU64,
+}
+
+/// What a worker measures over one second before publishing it.
+#[derive(Debug, Default)]
+struct WindowStats {
+    max_lag: f64,
+    max_stale: f64,
+    batches: u64,
 }
 
 /// One run on a worker.
@@ -190,8 +201,7 @@ impl Scheduler {
 fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
     let mut jobs: Vec<Job> = Vec::new();
     let mut lag_window = Instant::now();
-    let mut max_lag = 0.0f64;
-    let mut max_stale = 0.0f64;
+    let mut window = WindowStats::default();
     loop {
         if shutdown.load(Ordering::Acquire) {
             while let Ok(job) = rx.try_recv() {
@@ -230,7 +240,7 @@ fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
             // A bug that panics inside one run ends that run as faulted; the
             // worker and the other runs go on.
             let stepped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                advance(job, &sinks, &mut max_lag, &mut max_stale)
+                advance(job, &sinks, &mut window)
             }));
             let status = match stepped {
                 Ok(s) => s,
@@ -266,16 +276,14 @@ fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
             }
         }
         if lag_window.elapsed() >= Duration::from_secs(1) {
-            sinks
-                .stats
-                .max_lag_ns
-                .store((max_lag * 1e9) as u64, Ordering::Relaxed);
-            max_lag = 0.0;
-            sinks
-                .stats
-                .max_stale_ns
-                .store((max_stale * 1e9) as u64, Ordering::Relaxed);
-            max_stale = 0.0;
+            let st = &sinks.stats;
+            st.max_lag_ns
+                .store((window.max_lag * 1e9) as u64, Ordering::Relaxed);
+            st.max_stale_ns
+                .store((window.max_stale * 1e9) as u64, Ordering::Relaxed);
+            st.paced_batches
+                .fetch_add(window.batches, Ordering::Relaxed);
+            window = WindowStats::default();
             lag_window = Instant::now();
         }
         if !any_fast {
@@ -288,7 +296,7 @@ fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
 }
 
 /// Steps one run for this tick.
-fn advance(job: &mut Job, sinks: &Sinks, max_lag: &mut f64, max_stale: &mut f64) -> StepStatus {
+fn advance(job: &mut Job, sinks: &Sinks, w: &mut WindowStats) -> StepStatus {
     // Live samples first: the physics between now and the wall clock uses
     // them.
     if job.twin.is_some() {
@@ -307,7 +315,7 @@ fn advance(job: &mut Job, sinks: &Sinks, max_lag: &mut f64, max_stale: &mut f64)
             let target = job.start.elapsed().as_secs_f64();
             // How stale the twin's state was when its worker came back to
             // it (the worker's loop period, plus any preemption).
-            *max_stale = max_stale.max(target - job.stepper.t());
+            w.max_stale = w.max_stale.max(target - job.stepper.t());
             while job.stepper.t() <= target {
                 status = step_once(job, sinks);
                 steps += 1;
@@ -319,7 +327,10 @@ fn advance(job: &mut Job, sinks: &Sinks, max_lag: &mut f64, max_stale: &mut f64)
             // than a control period behind the wall clock.
             if status == StepStatus::Continue {
                 let lag = job.start.elapsed().as_secs_f64() - job.stepper.t();
-                *max_lag = max_lag.max(lag);
+                w.max_lag = w.max_lag.max(lag);
+                if steps > 0 {
+                    w.batches += 1;
+                }
                 if lag > job.control_period_s {
                     sinks.stats.late_batches.fetch_add(1, Ordering::Relaxed);
                 }

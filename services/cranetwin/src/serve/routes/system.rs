@@ -83,6 +83,12 @@ pub async fn metrics(State(state): State<AppStateRef>) -> impl IntoResponse {
         "cranetwin_late_batches_total {}",
         st.late_batches.load(Ordering::Relaxed)
     );
+    let _ = writeln!(w, "# HELP cranetwin_paced_batches_total Paced batches that took a step.\n# TYPE cranetwin_paced_batches_total counter");
+    let _ = writeln!(
+        w,
+        "cranetwin_paced_batches_total {}",
+        st.paced_batches.load(Ordering::Relaxed)
+    );
     let _ = writeln!(w, "# HELP cranetwin_feed_samples_accepted_total Live-feed samples accepted.\n# TYPE cranetwin_feed_samples_accepted_total counter");
     let _ = writeln!(
         w,

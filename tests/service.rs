@@ -944,3 +944,33 @@ fn the_motion_feed_emulator_drives_a_twin_over_zenoh() {
     );
     let _ = feed.wait();
 }
+
+/// The README's walkthrough posts the OpenAPI examples: the docs cannot
+/// drift from what the tests post.
+#[test]
+fn the_readme_walkthrough_posts_the_openapi_examples() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let doc: Value =
+        serde_json::from_str(&std::fs::read_to_string(root().join("api/openapi.json")).unwrap())
+            .unwrap();
+    let walk = &readme[readme
+        .find("## The twin service: from `serve` to a finished transfer")
+        .expect("walkthrough")..];
+    let bodies: Vec<Value> = walk
+        .split("-d '")
+        .skip(1)
+        .take(2)
+        .map(|rest| serde_json::from_str(&rest[..rest.find('\'').unwrap()]).expect("a JSON body"))
+        .collect();
+    assert_eq!(bodies.len(), 2);
+    assert_eq!(
+        bodies[0],
+        example(&doc, "TwinCreate"),
+        "README twin body differs from the TwinCreate example"
+    );
+    let mut transfer = example(&doc, "TransferRequest");
+    // The README runs it in real time (the default) so that it can be watched.
+    transfer.as_object_mut().unwrap().remove("pace");
+    assert_eq!(bodies[1]["target"], transfer["target"]);
+    assert_eq!(bodies[1]["planner"], transfer["planner"]);
+}

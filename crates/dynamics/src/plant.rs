@@ -548,29 +548,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     /// a hanging payload; we divide by `−Δp·ẑ` so that `δ1` has the sign of
     /// the displacement along `t̂`.
     pub fn ground_sway(&self, q: &SVector<f64, N>, vessel: &VesselState) -> [f64; 2] {
-        let mut b = Bodies::<f64>::zeros();
-        self.model.kinematics(q, &mut b);
-        let p = vessel.pose.to_array();
-        let rot = rotation_zyx(p[3], p[4], p[5]);
-        let top = rot * b.suspension.in_vessel + b.suspension.in_world;
-        let payload = &b.points[M::PAYLOAD];
-        let bottom = rot * payload.in_vessel + payload.in_world;
-        let dp = bottom - top;
-        let radial = rot * b.radial_in_vessel;
-        let mut r_hat = Vector3::new(radial[0], radial[1], 0.0);
-        if r_hat.norm() < 1e-12 {
-            r_hat = Vector3::new(1.0, 0.0, 0.0);
-        }
-        r_hat.normalize_mut();
-        let t_hat = Vector3::z().cross(&r_hat);
-        let len = dp.norm();
-        let delta1 = dp.dot(&t_hat).atan2(-dp[2]);
-        let delta2 = if len > 0.0 {
-            (dp.dot(&r_hat) / len).clamp(-1.0, 1.0).asin()
-        } else {
-            0.0
-        };
-        [delta1, delta2]
+        self.sway_of(q, &vessel.pose.to_array())
     }
 }
 
@@ -605,9 +583,9 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         ([d_a[0].re, d_a[1].re], [d_b[0].eps, d_b[1].eps], jac)
     }
 
-    /// [`Self::ground_sway`] over any scalar (no clamping of the `asin`
-    /// argument below 1: an exactly vertical radial axis is the only way
-    /// past it, and it is handled by value).
+    /// [`Self::ground_sway`] over any scalar: `f64` for the sway itself,
+    /// dual numbers for its derivatives. An `asin` argument at or past ±1
+    /// (rounding, a payload level with the suspension) gives ±π/2.
     fn sway_of<S: DualNum<f64> + Copy>(&self, q: &SVector<S, N>, pose: &[S; 6]) -> [S; 2] {
         let mut b = Bodies::<S>::zeros();
         self.model.kinematics(q, &mut b);

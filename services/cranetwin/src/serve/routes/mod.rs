@@ -85,6 +85,20 @@ async fn guard(State(state): State<AppStateRef>, req: Request, next: Next) -> Re
     next.run(req).await
 }
 
+/// The page size of a list request: 100 unless given, at most the store's
+/// page limit.
+fn page_limit(limit: Option<u32>) -> Result<u32, ApiError> {
+    let limit = limit.unwrap_or(100);
+    if (1..=cranetwin_store::MAX_PAGE).contains(&limit) {
+        Ok(limit)
+    } else {
+        Err(ApiError::invalid(
+            "limit",
+            format!("1 to {}", cranetwin_store::MAX_PAGE),
+        ))
+    }
+}
+
 fn constant_time_eq(a: &[u8], b: &[u8]) -> bool {
     a.len() == b.len() && a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }

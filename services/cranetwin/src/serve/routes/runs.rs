@@ -142,10 +142,7 @@ pub async fn list_for_twin(
                 .map_err(|e| ApiError::invalid("status", e))?,
         ),
     };
-    let limit = q.limit.unwrap_or(100);
-    if !(1..=1000).contains(&limit) {
-        return Err(ApiError::invalid("limit", "1 to 1000"));
-    }
+    let limit = super::page_limit(q.limit)?;
     let offset = q.offset.unwrap_or(0);
     let (page, total) = state
         .store

@@ -113,10 +113,7 @@ pub async fn list(
                 .ok_or_else(|| ApiError::invalid("state", "one of idle, running, faulted"))?,
         ),
     };
-    let limit = q.limit.unwrap_or(100);
-    if !(1..=1000).contains(&limit) {
-        return Err(ApiError::invalid("limit", "1 to 1000"));
-    }
+    let limit = super::page_limit(q.limit)?;
     let offset = q.offset.unwrap_or(0);
     let (page, total) = state
         .store

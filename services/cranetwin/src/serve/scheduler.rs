@@ -61,12 +61,28 @@ pub struct SchedulerStats {
     pub runs_started: AtomicU64,
 }
 
-/// What a worker measures over one second before publishing it.
+/// What a worker measures over one second (or until it runs out of runs)
+/// before publishing it: counted locally, so the workers do not share a
+/// cache line per batch.
 #[derive(Debug, Default)]
 struct WindowStats {
     max_lag: f64,
     max_stale: f64,
     batches: u64,
+    steps: u64,
+}
+
+impl WindowStats {
+    /// Hands the window to the shared counters and starts a new one.
+    fn publish(&mut self, st: &SchedulerStats) {
+        st.max_lag_ns
+            .store((self.max_lag * 1e9) as u64, Ordering::Relaxed);
+        st.max_stale_ns
+            .store((self.max_stale * 1e9) as u64, Ordering::Relaxed);
+        st.paced_batches.fetch_add(self.batches, Ordering::Relaxed);
+        st.steps.fetch_add(self.steps, Ordering::Relaxed);
+        *self = WindowStats::default();
+    }
 }
 
 /// One run on a worker.
@@ -215,6 +231,7 @@ fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
                     &sinks,
                 );
             }
+            window.publish(&sinks.stats);
             return;
         }
         if jobs.is_empty() {
@@ -275,15 +292,8 @@ fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
                 }
             }
         }
-        if lag_window.elapsed() >= Duration::from_secs(1) {
-            let st = &sinks.stats;
-            st.max_lag_ns
-                .store((window.max_lag * 1e9) as u64, Ordering::Relaxed);
-            st.max_stale_ns
-                .store((window.max_stale * 1e9) as u64, Ordering::Relaxed);
-            st.paced_batches
-                .fetch_add(window.batches, Ordering::Relaxed);
-            window = WindowStats::default();
+        if lag_window.elapsed() >= Duration::from_secs(1) || jobs.is_empty() {
+            window.publish(&sinks.stats);
             lag_window = Instant::now();
         }
         if !any_fast {
@@ -297,6 +307,23 @@ fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
 
 /// Steps one run for this tick.
 fn advance(job: &mut Job, sinks: &Sinks, w: &mut WindowStats) -> StepStatus {
+    if job.last_flush.elapsed() >= FLUSH_EVERY {
+        flush(job, sinks);
+    }
+    let target = match job.run.pace {
+        Pace::Realtime => {
+            let target = job.start.elapsed().as_secs_f64();
+            // How stale the twin's state was when its worker came back to
+            // it (the worker's loop period, plus any preemption).
+            w.max_stale = w.max_stale.max(target - job.stepper.t());
+            if job.stepper.t() > target {
+                // Nothing due yet: no lock, no work.
+                return StepStatus::Continue;
+            }
+            Some(target)
+        }
+        Pace::Fast => None,
+    };
     // Live samples first: the physics between now and the wall clock uses
     // them.
     if job.twin.is_some() {
@@ -310,12 +337,8 @@ fn advance(job: &mut Job, sinks: &Sinks, w: &mut WindowStats) -> StepStatus {
     }
     let mut status = StepStatus::Continue;
     let mut steps = 0u64;
-    match job.run.pace {
-        Pace::Realtime => {
-            let target = job.start.elapsed().as_secs_f64();
-            // How stale the twin's state was when its worker came back to
-            // it (the worker's loop period, plus any preemption).
-            w.max_stale = w.max_stale.max(target - job.stepper.t());
+    match target {
+        Some(target) => {
             while job.stepper.t() <= target {
                 status = step_once(job, sinks);
                 steps += 1;
@@ -328,15 +351,13 @@ fn advance(job: &mut Job, sinks: &Sinks, w: &mut WindowStats) -> StepStatus {
             if status == StepStatus::Continue {
                 let lag = job.start.elapsed().as_secs_f64() - job.stepper.t();
                 w.max_lag = w.max_lag.max(lag);
-                if steps > 0 {
-                    w.batches += 1;
-                }
+                w.batches += 1;
                 if lag > job.control_period_s {
                     sinks.stats.late_batches.fetch_add(1, Ordering::Relaxed);
                 }
             }
         }
-        Pace::Fast => {
+        None => {
             let slice = Instant::now();
             'slice: loop {
                 for _ in 0..64 {
@@ -352,14 +373,12 @@ fn advance(job: &mut Job, sinks: &Sinks, w: &mut WindowStats) -> StepStatus {
             }
         }
     }
-    sinks.stats.steps.fetch_add(steps, Ordering::Relaxed);
-    {
-        let mut p = job.run.progress.lock().unwrap_or_else(|p| p.into_inner());
-        p.simulated_s = job.row[0];
-    }
-    if job.last_flush.elapsed() >= FLUSH_EVERY {
-        flush(job, sinks);
-    }
+    w.steps += steps;
+    job.run
+        .progress
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .simulated_s = job.row[0];
     status
 }
 

@@ -9,13 +9,12 @@ use std::sync::{Arc, Mutex};
 
 use cranetwin_api::bus;
 use cranetwin_api::feed::MotionSample;
-use cranetwin_api::rest::MotionSource;
 use tokio::sync::mpsc;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::query::Queryable;
 use zenoh::{Session, Wait};
 
-use super::registry::TwinEntry;
+use super::registry::{keys, TwinEntry};
 
 /// A message for the publisher task.
 #[derive(Debug)]
@@ -78,13 +77,12 @@ impl Bus {
     /// Declares a twin's queryable and, for a Zenoh feed, its subscriber
     /// (replacing what it had).
     pub fn attach(&self, twin: &Arc<TwinEntry>) -> Result<(), String> {
-        let (motion, status_key) = {
+        // The twin's keys, as its document lists them.
+        let keys = {
             let i = twin.lock();
-            (
-                i.spec.motion.clone(),
-                bus::status_key(&twin.vessel, &twin.id),
-            )
+            keys(&twin.vessel, &twin.id, &i.spec.motion)
         };
+        let status_key = keys.status;
         let answering = twin.clone();
         // Replies carry the twin's own key, so that a query on a wildcard
         // (`cranetwin/<vessel>/*/status`) tells the twins apart.
@@ -98,11 +96,8 @@ impl Bus {
             })
             .wait()
             .map_err(|e| format!("zenoh queryable: {e}"))?;
-        let feed = match &motion {
-            MotionSource::Zenoh { key, .. } => {
-                let key = key
-                    .clone()
-                    .unwrap_or_else(|| bus::default_feed_key(&twin.vessel));
+        let feed = match keys.feed {
+            Some(key) => {
                 let feeding = twin.clone();
                 Some(
                     self.session
@@ -115,7 +110,7 @@ impl Bus {
                         .map_err(|e| format!("zenoh subscriber: {e}"))?,
                 )
             }
-            _ => None,
+            None => None,
         };
         self.declared
             .lock()

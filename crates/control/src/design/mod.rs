@@ -7,4 +7,4 @@ mod riccati;
 
 pub use lyapunov::{lyapunov, LyapunovError};
 pub(crate) use riccati::abscissa;
-pub use riccati::{care, CareSolution, RiccatiError};
+pub use riccati::{care, eigenvalues, CareSolution, RiccatiError};

@@ -67,12 +67,29 @@ fn residual(
     a.transpose() * x + x * a - x * s * x + q
 }
 
-/// Largest real part of the eigenvalues (the spectral abscissa).
+/// Largest real part of the eigenvalues (the spectral abscissa); NaN
+/// when the eigenvalues cannot be computed ([`eigenvalues`]), so a
+/// stability check must be written `!(abscissa < 0.0)`.
 pub(crate) fn abscissa(m: &DMatrix<f64>) -> f64 {
-    m.complex_eigenvalues()
-        .iter()
-        .map(|e| e.re)
-        .fold(f64::NEG_INFINITY, f64::max)
+    match eigenvalues(m) {
+        Some(e) => e.iter().map(|e| e.re).fold(f64::NEG_INFINITY, f64::max),
+        None => f64::NAN,
+    }
+}
+
+/// The eigenvalues of a square matrix, or `None` if the QR iteration does
+/// not converge. nalgebra's `complex_eigenvalues` iterates without a bound
+/// and, on some badly scaled matrices (a closed loop of the 3-D boom, whose
+/// torque inputs enter at 1e-5), never returns; here the Schur form is
+/// tried with an iteration cap and, failing that, a looser tolerance.
+pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<nalgebra::Complex<f64>>> {
+    if m.nrows() != m.ncols() || !m.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    [f64::EPSILON, 1e-14, 1e-12].iter().find_map(|eps| {
+        nalgebra::linalg::Schur::try_new(m.clone(), *eps, 10_000)
+            .map(|s| s.complex_eigenvalues().iter().copied().collect())
+    })
 }
 
 /// Solves the CARE for its stabilising solution.
@@ -158,7 +175,7 @@ pub fn care(
     // Newton-Kleinman polish: (A − S X)ᵀ X⁺ + X⁺ (A − S X) = −(Q + X S X).
     for _ in 0..2 {
         let acl = a - &s * &x;
-        if abscissa(&acl) >= 0.0 {
+        if !(abscissa(&acl) < 0.0) {
             return Err(RiccatiError::NotStabilizable);
         }
         let rhs = q + &x * &s * &x;

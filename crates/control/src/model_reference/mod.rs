@@ -232,7 +232,9 @@ pub fn sliding_eigenvalues(
     s: &DMatrix<f64>,
 ) -> Result<Vec<nalgebra::Complex<f64>>, DesignError> {
     let a = sliding_motion(rm, s)?;
-    let mut e: Vec<_> = a.complex_eigenvalues().iter().copied().collect();
+    let mut e = crate::design::eigenvalues(&a).ok_or(DesignError::Singular(
+        "the sliding motion (its eigenvalues did not converge)",
+    ))?;
     e.sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
     Ok(e)
 }

@@ -33,10 +33,12 @@
 //! The internal states `u`, `w`, `ẇ` are advanced by explicit Euler in
 //! `substeps` per sample with the measured `s` held.
 
+pub mod surface;
+
 use cranetwin_dynamics::{CraneModel, Plant};
 use nalgebra::{DMatrix, DVector};
 
-use crate::controller::{switching, ControlError, Controller, Measurement, Setpoint};
+use crate::controller::{switching, ControlError, Controller, DesignReport, Measurement, Setpoint};
 use crate::nominal::{nominal_terms, sv_to_dv};
 
 /// How `σ_M` of (6.18) is chosen.
@@ -99,6 +101,7 @@ pub struct SecondOrderSlidingMode<M, const N: usize> {
     rhs: DVector<f64>,
     last_t: Option<f64>,
     signals: Vec<f64>,
+    report: DesignReport,
 }
 
 fn unactuated<M: CraneModel<N>, const N: usize>() -> Vec<usize> {
@@ -164,7 +167,15 @@ impl<M: CraneModel<N>, const N: usize> SecondOrderSlidingMode<M, N> {
             rhs: DVector::zeros(m),
             last_t: None,
             signals: vec![0.0; 4 * m],
+            report: DesignReport::default(),
         })
+    }
+
+    /// Attaches what the surface analysis or design found (returned by
+    /// [`Controller::design`]).
+    pub fn with_report(mut self, report: DesignReport) -> Self {
+        self.report = report;
+        self
     }
 }
 
@@ -349,5 +360,10 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
         self.last_t = None;
         let (SigmaM::Extremal(v) | SigmaM::Fixed(v)) = &self.gains.sigma_m;
         self.sigma_m.copy_from(v);
+    }
+
+    fn design(&self) -> Option<&DesignReport> {
+        (!self.report.scalars.is_empty() || !self.report.matrices.is_empty())
+            .then_some(&self.report)
     }
 }

@@ -49,7 +49,7 @@ fn now_s() -> f64 {
 const FAULTS: [&str; 3] = [
     "mr-smc-lmi-boom-2d",
     "smc2-gantry-3d-printed-gains",
-    "smc2-boom-3d",
+    "smc2-boom-3d-printed-signs",
 ];
 
 #[test]

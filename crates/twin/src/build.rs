@@ -15,7 +15,7 @@ use cranetwin_control::reference::{
     TransferProfile, ZeroVibration,
 };
 use cranetwin_control::second_order::{
-    SecondOrderGains, SecondOrderSlidingMode, SigmaM, SwayFrame,
+    surface, SecondOrderGains, SecondOrderSlidingMode, SigmaM, SwayFrame,
 };
 use cranetwin_control::smc::{SlidingMode, SlidingModeGains};
 use cranetwin_control::super_twisting::{
@@ -301,10 +301,14 @@ where
 }
 
 /// The sampled controller of a scenario.
+///
+/// `target_q` is where the references end (the default design point of
+/// the laws that analyse their surface there).
 pub fn controller<M: CraneModel<N>, const N: usize>(
     spec: &ControllerSpec,
     plant: &Plant<M, N>,
     initial_q: &SVector<f64, N>,
+    target_q: &SVector<f64, N>,
 ) -> Result<Sampled<N>, BuildError>
 where
     Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,
@@ -614,6 +618,8 @@ where
         LawSpec::Smc2 {
             gamma,
             lambda,
+            surface_design,
+            operating_q,
             lambda_w,
             xi_m,
             psi_m,
@@ -626,9 +632,64 @@ where
         } => {
             let f = |name: &str| format!("controller.law.{name}");
             let sm = vector(&f("sigma_m"), sigma_m, m)?;
+            let sway = match sway_frame {
+                SwayFrameSpec::Model => SwayFrame::Model,
+                SwayFrameSpec::Ground => SwayFrame::Ground,
+            };
+            let q0 = match operating_q {
+                Some(v) => {
+                    let v = vector(&f("operating_q"), v, N)?;
+                    SVector::from_fn(|i, _| v[i])
+                }
+                None => SVector::from_fn(|i, _| {
+                    if M::COORDINATES[i].actuated {
+                        target_q[i]
+                    } else {
+                        0.0
+                    }
+                }),
+            };
+            let mut report = DesignReport::default();
+            let (gamma, lambda) = match (gamma, lambda, surface_design) {
+                (Some(g), Some(l), None) => (
+                    matrix(&f("gamma"), g, m, N)?,
+                    matrix(&f("lambda"), l, m, N)?,
+                ),
+                (None, None, Some(d)) => {
+                    let designed =
+                        surface::design_surface(&nom, sway, &q0, &d.state_weight_diag)
+                            .map_err(|e| BuildError::new(f("surface_design"), e.to_string()))?;
+                    report.scalar(
+                        "riccati_relative_residual",
+                        designed.riccati_relative_residual,
+                    );
+                    (designed.gamma, designed.lambda)
+                }
+                _ => {
+                    return Err(BuildError::new(
+                        f("gamma"),
+                        "give gamma and lambda, or surface_design (not both)",
+                    ))
+                }
+            };
+            // What s = 0 leaves to the sway, linearised at q0: reported, not
+            // enforced (the thesis's own gains are runnable variants).
+            match surface::analyse(&nom, &gamma, &lambda, sway, &q0) {
+                Ok(a) => {
+                    report.matrix("sliding_eigenvalues_re_im", &a.eigenvalue_rows());
+                    report.scalar("sliding_abscissa", a.abscissa());
+                    report.scalar("sliding_min_damping_ratio", a.min_damping_ratio());
+                }
+                Err(e) => {
+                    return Err(BuildError::new(f("operating_q"), e.to_string()));
+                }
+            }
+            report.matrix("Gamma", &gamma);
+            report.matrix("Lambda", &lambda);
+            report.matrix("operating_q", &DMatrix::from_row_slice(1, N, q0.as_slice()));
             let gains = SecondOrderGains {
-                gamma: matrix(&f("gamma"), gamma, m, N)?,
-                lambda: matrix(&f("lambda"), lambda, m, N)?,
+                gamma,
+                lambda,
                 lambda_w: vector(&f("lambda_w"), lambda_w, m)?,
                 xi_m: vector(&f("xi_m"), xi_m, m)?,
                 psi_m: vector(&f("psi_m"), psi_m, m)?,
@@ -638,16 +699,14 @@ where
                 } else {
                     SigmaM::Extremal(sm)
                 },
-                sway: match sway_frame {
-                    SwayFrameSpec::Model => SwayFrame::Model,
-                    SwayFrameSpec::Ground => SwayFrame::Ground,
-                },
+                sway,
                 boundary_layer: *boundary_layer,
                 substeps: *substeps,
             };
             Box::new(
                 SecondOrderSlidingMode::new(nom, gains)
-                    .map_err(|e| BuildError::new("controller.law", e))?,
+                    .map_err(|e| BuildError::new("controller.law", e))?
+                    .with_report(report),
             )
         }
     };

@@ -333,7 +333,12 @@ where
                 .map_err(|e| BuildError::new(format!("payload_changes[{i}].mass_kg"), e.reason))?;
         }
         changes.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
-        let ctl = build::controller(&s.controller, &plant, &state.q)?;
+        let reference_end_s = refs.iter().map(|p| p.duration()).fold(0.0, f64::max);
+        let target_q = SVector::from_fn(|i, _| {
+            refs.get(i)
+                .map_or(state.q[i], |p| p.at(reference_end_s).position)
+        });
+        let ctl = build::controller(&s.controller, &plant, &state.q, &target_q)?;
 
         let coordinates: Vec<String> = M::COORDINATES.iter().map(|c| c.name.to_string()).collect();
         let actuators: Vec<String> = M::ACTUATORS.iter().map(|a| a.name.to_string()).collect();
@@ -357,7 +362,6 @@ where
             .into());
         }
         let inputs = actuators.len();
-        let reference_end_s = refs.iter().map(|p| p.duration()).fold(0.0, f64::max);
         Ok(Self {
             layout: Layout {
                 model: M::KIND.to_string(),

@@ -287,8 +287,21 @@ pub enum LawSpec {
     },
     /// 2-SMC (6.17)-(6.18) with feedback linearisation (6.4).
     Smc2 {
-        gamma: Vec<Vec<f64>>,
-        lambda: Vec<Vec<f64>>,
+        /// Γ and Λ of the sliding vector (m × N each), or leave both out
+        /// and give `surface_design`.
+        #[serde(default)]
+        gamma: Option<Vec<Vec<f64>>>,
+        #[serde(default)]
+        lambda: Option<Vec<Vec<f64>>>,
+        /// Design Γ, Λ as the LQR sliding surface of the linearisation at
+        /// `operating_q` (control::second_order::surface).
+        #[serde(default)]
+        surface_design: Option<Smc2SurfaceDesignSpec>,
+        /// The equilibrium where the sliding motion is analysed (and the
+        /// surface designed); by default where the references end, swing
+        /// angles zero.
+        #[serde(default)]
+        operating_q: Option<Vec<f64>>,
         lambda_w: Vec<f64>,
         xi_m: Vec<f64>,
         psi_m: Vec<f64>,
@@ -304,6 +317,14 @@ pub enum LawSpec {
         #[serde(default = "default_substeps")]
         substeps: usize,
     },
+}
+
+/// An LQR-designed sliding surface for the 2-SMC.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Smc2SurfaceDesignSpec {
+    /// Diagonal of the state weight on `[q − q0; q̇]` (2N positive values).
+    pub state_weight_diag: Vec<f64>,
 }
 
 /// The linear model and reference model of chapter 5.

@@ -36,8 +36,9 @@ const FAULTS: &[&str] = &[
     // Sec. 6.3.1 with the printed Ξ_M = 50e3, Ψ_M = 10e3, which violate
     // (6.19): the sub-optimal loop cannot follow s̈.
     "smc2-gantry-3d-printed-gains",
-    // Sec. 6.3.2: not reproduced (open).
-    "smc2-boom-3d",
+    // Sec. 6.3.2 with the sway terms of both channels signed alike, as
+    // printed: the luff channel's sliding motion grows (sliding_abscissa > 0).
+    "smc2-boom-3d-printed-signs",
 ];
 
 #[test]
@@ -53,6 +54,12 @@ fn every_scenario_runs_and_meets_its_bounds() {
                 .as_ref()
                 .unwrap_or_else(|| panic!("{file}: expected a fault"));
             assert!(f.reason.contains("limit"), "{file}: {}", f.reason);
+            if s.name.starts_with("smc2-boom-3d") {
+                // The linear analysis predicts this fault.
+                let design = run.design.as_ref().unwrap();
+                let a = design.get("sliding_abscissa").unwrap();
+                assert!(a > 0.0, "{file}: the surface is linearly stable ({a})");
+            }
             assert!(
                 run.rows.iter().all(|v| v.is_finite() || v.is_nan()),
                 "{file}"
@@ -129,6 +136,28 @@ fn every_scenario_runs_and_meets_its_bounds() {
             assert!(coord("l").final_error.abs() < 0.03, "{file}");
             let design = run.design.as_ref().unwrap();
             assert!(design.get("lmi_max_eigenvalue").unwrap() < 0.0);
+        }
+        if s.name.starts_with("smc2-boom-3d") {
+            // Sec. 6.3.2 with the luff channel's sway signs flipped (or the
+            // designed surface): a stable sliding motion; the rope settles
+            // on 15 m, slew and luff head for 1 rad and the sway stays
+            // within the swing limit.
+            let design = run.design.as_ref().unwrap();
+            assert!(design.get("sliding_abscissa").unwrap() < 0.0, "{file}");
+            assert!(coord("l").final_error.abs() < 1e-3, "{file}");
+            let l_step = coord("l").step.as_ref().unwrap();
+            assert!(
+                l_step.settling_time_2pct_s.is_some_and(|t| t < 7.0),
+                "{file}"
+            );
+            assert!(coord("alpha").final_error.abs() < 0.15, "{file}");
+            assert!(coord("beta").final_error.abs() < 0.05, "{file}");
+            assert!(m.sway.peak_delta1_rad < 0.6, "{file}");
+            if s.name.ends_with("-designed") {
+                assert!(coord("alpha").final_error.abs() < 0.03, "{file}");
+                assert!(m.sway.peak_delta1_rad < 0.3, "{file}");
+                assert!(design.get("riccati_relative_residual").unwrap() < 1e-9);
+            }
         }
         if s.name.starts_with("smc2-gantry-3d") {
             // Sec. 6.3.1 with the derived switching gains: the trolley

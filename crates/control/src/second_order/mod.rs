@@ -35,11 +35,11 @@
 
 pub mod surface;
 
+use cranetwin_dynamics::plant::vessel_arrays;
 use cranetwin_dynamics::{CraneModel, Plant};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Matrix4, SMatrix, SVector};
 
 use crate::controller::{switching, ControlError, Controller, DesignReport, Measurement, Setpoint};
-use crate::nominal::{nominal_terms, sv_to_dv};
 
 /// How `σ_M` of (6.18) is chosen.
 #[derive(Debug, Clone, PartialEq)]
@@ -102,7 +102,14 @@ pub struct SecondOrderSlidingMode<M, const N: usize> {
     last_t: Option<f64>,
     signals: Vec<f64>,
     report: DesignReport,
+    /// Indices of the actuated and unactuated coordinates.
+    act: Vec<usize>,
+    una: Vec<usize>,
 }
+
+/// At most this many actuators (the substeps and the sliding vector run on
+/// arrays of this size).
+const MAXA: usize = 4;
 
 fn unactuated<M: CraneModel<N>, const N: usize>() -> Vec<usize> {
     (0..N).filter(|i| !M::COORDINATES[*i].actuated).collect()
@@ -146,6 +153,9 @@ impl<M: CraneModel<N>, const N: usize> SecondOrderSlidingMode<M, N> {
         if gains.sway == SwayFrame::Ground && unactuated::<M, N>().len() > 2 {
             return Err("ground-frame sway: at most two unactuated coordinates".into());
         }
+        if m > MAXA {
+            return Err(format!("the 2-SMC takes at most {MAXA} actuators"));
+        }
         if gains.substeps == 0 {
             return Err("substeps: at least 1".into());
         }
@@ -168,6 +178,8 @@ impl<M: CraneModel<N>, const N: usize> SecondOrderSlidingMode<M, N> {
             last_t: None,
             signals: vec![0.0; 4 * m],
             report: DesignReport::default(),
+            act: actuated::<M, N>(),
+            una: unactuated::<M, N>(),
         })
     }
 
@@ -192,52 +204,96 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
     ) -> Result<(), ControlError> {
         let g_ = &self.gains;
         let ma = M::ACTUATORS.len();
-        let act = actuated::<M, N>();
-        let una = unactuated::<M, N>();
+        let (act, una) = (&self.act, &self.una);
+        // Everything below runs on fixed-size matrices: no allocation per
+        // sample. Input-sized blocks are padded to 4 × 4 (identity on the
+        // unused diagonal, so inverses keep the used block exact; nalgebra
+        // inverts a 4 × 4 in closed form).
+        self.model.check_state(m.t, &m.q, &m.qd)?;
         let vessel = self.model.effective_vessel(m.t, &m.vessel)?;
-        let nt = nominal_terms(&self.model, m, true)?;
-        let fr = sv_to_dv(&self.model.friction_force(&m.qd, true));
-        let chol = nalgebra::Cholesky::new(nt.mass_matrix.clone())
+        let arrays = vessel_arrays(&vessel);
+        let terms = self.model.inertial_terms(&m.q, &m.qd, &arrays);
+        let (e_map, e0) = self.model.model.input_map(&m.q, &arrays[0]);
+        let fr = self.model.friction_force(&m.qd, true);
+        let chol = nalgebra::Cholesky::new(terms.mass_matrix)
             .ok_or(ControlError::SingularInputGain { t: m.t })?;
-        let minv_e = chol.solve(&nt.input_map);
-        let drift = chol.solve(&(&nt.input_offset - &nt.phi - fr));
-        let g_in = minv_e.select_rows(act.iter());
-        let g_in_lu = g_in.clone().lu();
-        let g_in_inv = g_in_lu
+        let mut minv_e: SMatrix<f64, N, N> = chol.solve(&e_map);
+        for c in ma..N {
+            minv_e.column_mut(c).fill(0.0);
+        }
+        let drift: SVector<f64, N> = chol.solve(&(e0 - terms.bias - fr));
+        let mut g_in = Matrix4::<f64>::identity();
+        for (r, &i) in act.iter().enumerate() {
+            for c in 0..ma {
+                g_in[(r, c)] = minv_e[(i, c)];
+            }
+        }
+        let g_in_inv = g_in
             .try_inverse()
             .ok_or(ControlError::SingularInputGain { t: m.t })?;
         // q̈ = minv_e τ + drift, τ = G_in⁻¹ (u − drift_a) ⇒ q̈ = (minv_e G_in⁻¹) u + …
-        let c_full = &minv_e * &g_in_inv; // N × m; actuated rows = I
+        // (N × m in the first m columns; actuated rows = I).
+        let mut c_full = SMatrix::<f64, N, N>::zeros();
+        for i in 0..N {
+            for j in 0..ma {
+                let mut v = 0.0;
+                for k in 0..ma {
+                    v += minv_e[(i, k)] * g_in_inv[(k, j)];
+                }
+                c_full[(i, j)] = v;
+            }
+        }
 
-        let mut e = sv_to_dv(&(m.q - r.q));
-        let mut ed = sv_to_dv(&(m.qd - r.qd));
-        let mut qdd_per_u = c_full.clone();
+        let mut e = m.q - r.q;
+        let mut ed = m.qd - r.qd;
+        let mut qdd_per_u = c_full;
         if g_.sway == SwayFrame::Ground {
             // δ, δ̇ and ∂δ/∂q exactly (forward-mode AD).
             let (d, dd, j) = self.model.ground_sway_jacobian(&m.q, &m.qd, &vessel);
-            let j = DMatrix::from_fn(2, N, |r, c| j[(r, c)]);
-            let jc = &j * &c_full; // 2 × m
             for (k, &i) in una.iter().enumerate() {
                 e[i] = d[k];
                 ed[i] = dd[k];
-                qdd_per_u.row_mut(i).copy_from(&jc.row(k));
+                for c in 0..ma {
+                    let mut v = 0.0;
+                    for n in 0..N {
+                        v += j[(k, n)] * c_full[(n, c)];
+                    }
+                    qdd_per_u[(i, c)] = v;
+                }
             }
         }
-        let s = &g_.gamma * &ed + &g_.lambda * &e;
+        let mut s = [0.0; MAXA];
+        for (i, si) in s.iter_mut().enumerate().take(ma) {
+            let mut v = 0.0;
+            for n in 0..N {
+                v += g_.gamma[(i, n)] * ed[n] + g_.lambda[(i, n)] * e[n];
+            }
+            *si = v;
+        }
         if !s.iter().all(|v| v.is_finite()) {
             return Err(ControlError::NonFinite {
                 t: m.t,
                 quantity: "sliding variable",
             });
         }
-        let gmat = &g_.gamma * &qdd_per_u; // m × m
+        // G = Γ q̈/u (m × m), padded to 4 × 4.
+        let mut gmat = Matrix4::<f64>::identity();
+        for i in 0..ma {
+            for c in 0..ma {
+                let mut v = 0.0;
+                for n in 0..N {
+                    v += g_.gamma[(i, n)] * qdd_per_u[(n, c)];
+                }
+                gmat[(i, c)] = v;
+            }
+        }
         let g_inv = gmat
             .try_inverse()
             .ok_or(ControlError::SingularInputGain { t: m.t })?;
 
         let dt_sample = match self.last_t {
             None => {
-                self.w.copy_from(&s);
+                self.w.as_mut_slice().copy_from_slice(&s[..ma]);
                 self.w_dot.fill(0.0);
                 self.u.fill(0.0);
                 self.sigma_prev.fill(0.0);
@@ -258,8 +314,6 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
             // The substeps on stack arrays: `substeps` (20 in the thesis
             // scenarios) passes per sample, each a few flops per input; the
             // dynamic-size vector operations cost more than the arithmetic.
-            const MAXA: usize = 4;
-            debug_assert!(ma <= MAXA);
             let mut gi = [[0.0; MAXA]; MAXA];
             for (i, row) in gi.iter_mut().enumerate().take(ma) {
                 for (j, g) in row.iter_mut().enumerate().take(ma) {
@@ -327,16 +381,20 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
             store(&mut self.s_w, &s_w);
             store(&mut self.rhs, &rhs);
         }
-        let drift_a = drift.select_rows(act.iter());
-        let tau = &g_in_inv * (&self.u - drift_a);
-        if !tau.iter().all(|v| v.is_finite()) {
+        for (i, o) in out.iter_mut().enumerate().take(ma) {
+            let mut v = 0.0;
+            for (k, &a) in act.iter().enumerate() {
+                v += g_in_inv[(i, k)] * (self.u[k] - drift[a]);
+            }
+            *o = v;
+        }
+        if !out.iter().all(|v| v.is_finite()) {
             return Err(ControlError::NonFinite {
                 t: m.t,
                 quantity: "control",
             });
         }
-        out.copy_from_slice(tau.as_slice());
-        self.signals[..ma].copy_from_slice(s.as_slice());
+        self.signals[..ma].copy_from_slice(&s[..ma]);
         self.signals[ma..2 * ma].copy_from_slice(self.sigma.as_slice());
         self.signals[2 * ma..3 * ma].copy_from_slice(self.s_w.as_slice());
         self.signals[3 * ma..].copy_from_slice(self.u.as_slice());

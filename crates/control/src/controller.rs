@@ -2,6 +2,7 @@
 //! sample period with zero-order hold, behind actuator limits on magnitude
 //! and rate, with its internal signals exposed for plotting.
 
+use cranetwin_dynamics::plant::InertialTerms;
 use cranetwin_dynamics::VesselState;
 use nalgebra::SVector;
 use thiserror::Error;
@@ -74,6 +75,30 @@ pub trait Controller<const N: usize>: Send {
     /// the record of a run.
     fn design(&self) -> Option<&DesignReport> {
         None
+    }
+    /// `M` and `h` of the nominal model as the last `control` call computed
+    /// them, with the measurement they belong to: a stepper whose plant has
+    /// the nominal model's parameters reuses them for the first stage of
+    /// its integration step when the measurement is its state exactly.
+    fn inertial_terms(&self) -> Option<&SharedTerms<N>> {
+        None
+    }
+}
+
+/// [`Controller::inertial_terms`]: the terms and where they were taken.
+#[derive(Debug, Clone, Copy)]
+pub struct SharedTerms<const N: usize> {
+    pub t: f64,
+    pub q: SVector<f64, N>,
+    pub qd: SVector<f64, N>,
+    pub vessel: VesselState,
+    pub terms: InertialTerms<f64, N>,
+}
+
+impl<const N: usize> SharedTerms<N> {
+    /// Whether these terms are those of `m` (bit for bit).
+    pub fn belong_to(&self, m: &Measurement<N>) -> bool {
+        self.t == m.t && self.q == m.q && self.qd == m.qd && self.vessel == m.vessel
     }
 }
 

@@ -432,6 +432,19 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         include_coulomb: bool,
     ) -> Option<SVector<S, N>> {
         let terms = self.inertial_terms(q, qd, &ext.vessel);
+        self.acceleration_from_terms(&terms, q, qd, u, ext, include_coulomb)
+    }
+
+    /// The rest of [`Self::acceleration_generic`] once `M` and `h` are known.
+    fn acceleration_from_terms<S: DualNum<f64> + Copy>(
+        &self,
+        terms: &InertialTerms<S, N>,
+        q: &SVector<S, N>,
+        qd: &SVector<S, N>,
+        u: &[S],
+        ext: &External<S, N>,
+        include_coulomb: bool,
+    ) -> Option<SVector<S, N>> {
         let tau = self.generalized_input(q, &ext.vessel[0], u);
         let rhs = tau - terms.bias - self.friction_force(qd, include_coulomb)
             + self.wind_force(&terms.payload_jacobian, ext.wind_velocity_m_s)
@@ -448,6 +461,22 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         u: &[f64],
         env: &Environment<N>,
     ) -> Result<SVector<f64, N>, StepError> {
+        self.acceleration_given(t, q, qd, u, env, None)
+    }
+
+    /// [`Self::acceleration`] with `M` and `h` already computed at this
+    /// `(q, q̇)` and this vessel ([`Self::inertial_terms`] of a model with
+    /// the same parameters: a controller's nominal model that is the plant
+    /// shares them, saving one of the five evaluations of a step).
+    pub fn acceleration_given(
+        &self,
+        t: f64,
+        q: &SVector<f64, N>,
+        qd: &SVector<f64, N>,
+        u: &[f64],
+        env: &Environment<N>,
+        terms: Option<&InertialTerms<f64, N>>,
+    ) -> Result<SVector<f64, N>, StepError> {
         self.check_state(t, q, qd)?;
         if !u.iter().all(|v| v.is_finite()) {
             return Err(StepError::NonFinite {
@@ -462,9 +491,11 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
             disturbance: SVector::from(env.disturbance),
             wind_velocity_m_s: env.wind_velocity_m_s,
         };
-        let qdd = self
-            .acceleration_generic(q, qd, u, &ext, true)
-            .ok_or(StepError::SingularMassMatrix { t })?;
+        let qdd = match terms {
+            Some(terms) => self.acceleration_from_terms(terms, q, qd, u, &ext, true),
+            None => self.acceleration_generic(q, qd, u, &ext, true),
+        }
+        .ok_or(StepError::SingularMassMatrix { t })?;
         if !qdd.iter().all(|v| v.is_finite()) {
             return Err(StepError::NonFinite {
                 t,

@@ -255,6 +255,10 @@ struct Stepper<M: CraneModel<N>, const N: usize> {
     fault: Option<Fault>,
     ended: bool,
     reference_end_s: f64,
+    /// The controller's nominal model has the plant's parameters (no
+    /// `controller.nominal`, no payload change yet): its `M`, `h` at the
+    /// sample serve the first integration stage.
+    share_terms: bool,
 }
 
 impl<M: CraneModel<N>, const N: usize> Stepper<M, N>
@@ -388,6 +392,7 @@ where
             fault: None,
             ended: false,
             reference_end_s,
+            share_terms: s.controller.nominal.is_none(),
         })
     }
 
@@ -425,6 +430,7 @@ where
                 .model
                 .set_payload_mass(self.changes[self.next_change].mass_kg);
             self.next_change += 1;
+            self.share_terms = false;
         }
         if let Some(feed) = &self.live {
             let newest = feed.track.newest_t().unwrap_or(f64::NEG_INFINITY);
@@ -506,12 +512,24 @@ where
         // The first RK4 stage is at t: start from the environment just
         // computed; the two mid-point stages share one evaluation.
         let (exo, live, plant, u_held) = (&self.exo, &self.live, &self.plant, &self.u_held);
+        let mut first = if self.share_terms {
+            self.ctl
+                .law()
+                .inertial_terms()
+                .filter(|s| s.belong_to(&m))
+                .map(|s| s.terms)
+        } else {
+            None
+        };
+        let (q0, qd0) = (self.state.q, self.state.qd);
         let mut cached = (t, env);
         let mut system = |ts: f64, q: &SVector<f64, N>, qd: &SVector<f64, N>| {
             if ts != cached.0 {
                 cached = (ts, Self::environment(exo, live, ts));
             }
-            plant.acceleration(ts, q, qd, u_held, &cached.1)
+            // The first stage is at the sampled state exactly.
+            let terms = first.take().filter(|_| ts == t && *q == q0 && *qd == qd0);
+            plant.acceleration_given(ts, q, qd, u_held, &cached.1, terms.as_ref())
         };
         if let Err(e) = Rk4.step(&mut system, t, self.h, &mut self.state) {
             self.fault = Some(Fault {

@@ -7,11 +7,22 @@
 //! longest it waited for its worker, the batches that ended more than a
 //! control period behind, CPU (cores) and resident memory; over the whole
 //! run and over the steady window (every twin running, from 2 s after the
-//! ramp of HTTP requests to 1 s before the first run ends). A count keeps
-//! real time when, in the steady window, no twin ended a batch more than
-//! one control period behind, and no run faulted. Telemetry (Zenoh, 20 Hz
-//! per twin) and storage (20 Hz per twin) are on, as in production; nobody
-//! subscribes to the telemetry.
+//! ramp of HTTP requests to 1 s before the first run ends). Telemetry
+//! (Zenoh, 20 Hz per twin) and storage (20 Hz per twin) are on, as in
+//! production; nobody subscribes to the telemetry.
+//!
+//! **What "keeps real time" can mean here.** Before the counts, a probe
+//! spins one thread per core for a few seconds and records the gaps between
+//! consecutive clock reads: on this virtual machine the host takes a vCPU
+//! away for up to ~100 ms a few times a second (steal time), whatever runs
+//! in the guest. No program here can keep every batch within a 1 ms control
+//! period, so the strict criterion (`strict_keeps_real_time`: no batch in
+//! the steady window ended more than one control period behind) fails at
+//! any load and only measures the platform. `keeps_real_time` asks instead
+//! that no run faulted and that at least 99.9 % of the steady window's
+//! batches ended within one control period of the wall clock (a platform
+//! gap costs about one late batch; an overloaded worker makes every batch
+//! late); the largest lag is reported beside the probe's largest gap.
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -42,13 +53,73 @@ pub struct CapacityPoint {
     pub steady_late_batches: u64,
     /// Paced batches that took a step in the steady window.
     pub steady_batches: u64,
+    /// `steady_late_batches / steady_batches`.
+    pub steady_late_fraction: f64,
     pub faulted_runs: usize,
+    /// No run faulted, and at most [`LATE_FRACTION_LIMIT`] of the steady
+    /// batches were late.
     pub keeps_real_time: bool,
+    /// No run faulted, and no steady batch was late.
+    pub strict_keeps_real_time: bool,
     /// Mean CPU over the run, in cores (2 = both cores of this machine).
     pub cpu_cores: f64,
     pub rss_mib: f64,
     pub steps_per_s: f64,
     pub store_commit_mean_ms: f64,
+}
+
+/// The share of late batches a count that keeps real time may have.
+pub const LATE_FRACTION_LIMIT: f64 = 1e-3;
+
+/// What the platform does to a thread that never sleeps.
+#[derive(Debug, Serialize)]
+pub struct PlatformHiccups {
+    pub threads: usize,
+    pub seconds: f64,
+    /// The largest gap between two consecutive clock reads, s.
+    pub max_gap_s: f64,
+    /// Gaps longer than 1 ms, per thread and second.
+    pub gaps_over_1ms_per_s: f64,
+}
+
+/// Spins one thread per core for `seconds` and records the gaps between
+/// consecutive clock reads (what jHiccup measures).
+pub fn platform_hiccups(seconds: f64) -> PlatformHiccups {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let span = Duration::from_secs_f64(seconds);
+    let handles: Vec<_> = (0..threads)
+        .map(|_| {
+            std::thread::spawn(move || {
+                let start = Instant::now();
+                let mut prev = start;
+                let (mut max_gap, mut over) = (Duration::ZERO, 0u64);
+                loop {
+                    let now = Instant::now();
+                    let gap = now - prev;
+                    prev = now;
+                    max_gap = max_gap.max(gap);
+                    if gap > Duration::from_millis(1) {
+                        over += 1;
+                    }
+                    if now - start >= span {
+                        return (max_gap, over);
+                    }
+                }
+            })
+        })
+        .collect();
+    let (mut max_gap, mut over) = (Duration::ZERO, 0u64);
+    for h in handles {
+        let (g, o) = h.join().unwrap_or((Duration::ZERO, 0));
+        max_gap = max_gap.max(g);
+        over += o;
+    }
+    PlatformHiccups {
+        threads,
+        seconds,
+        max_gap_s: max_gap.as_secs_f64(),
+        gaps_over_1ms_per_s: over as f64 / (threads as f64 * seconds),
+    }
 }
 
 struct Child_ {
@@ -298,6 +369,13 @@ pub fn capacity(
                 faulted += 1;
             }
         }
+        let steady_late = late_window.map(|(a, b, _, _)| (b - a) as u64).unwrap_or(0);
+        let steady_batches = late_window.map(|(_, _, c, d)| (d - c) as u64).unwrap_or(0);
+        let late_fraction = if steady_batches > 0 {
+            steady_late as f64 / steady_batches as f64
+        } else {
+            1.0
+        };
         let point = CapacityPoint {
             twins: n,
             seconds,
@@ -307,11 +385,15 @@ pub fn capacity(
             ramp_s,
             steady_max_lag_s: steady_lag,
             steady_max_staleness_s: steady_stale,
-            steady_late_batches: late_window.map(|(a, b, _, _)| (b - a) as u64).unwrap_or(0),
-            steady_batches: late_window.map(|(_, _, c, d)| (d - c) as u64).unwrap_or(0),
+            steady_late_batches: steady_late,
+            steady_batches,
+            steady_late_fraction: late_fraction,
             late_batches: late,
             faulted_runs: faulted,
-            keeps_real_time: faulted == 0 && steady_lag <= control_period_s,
+            keeps_real_time: faulted == 0
+                && steady_batches > 0
+                && late_fraction <= LATE_FRACTION_LIMIT,
+            strict_keeps_real_time: faulted == 0 && steady_lag <= control_period_s,
             cpu_cores: (cpu1 - cpu0) / wall,
             rss_mib: rss,
             steps_per_s: steps / wall,

@@ -113,10 +113,10 @@ pub enum BenchCommand {
     },
     /// The service's capacity: for each twin count, a fresh `cranetwin
     /// serve`, one paced transfer per twin (telemetry and storage at
-    /// 20 Hz), lag, CPU and memory; prints a JSON array.
+    /// 20 Hz), lag, CPU and memory; prints the platform probe and a JSON array of counts.
     Service {
         /// Scenario whose model, controller and sea every twin takes.
-        #[arg(long, default_value = "scenarios/6.3.1-smc2-gantry-3d-waves.json")]
+        #[arg(long, default_value = "bench/service-boom-3d-smc2.json")]
         scenario: PathBuf,
         /// Twin counts, comma-separated.
         #[arg(long, value_delimiter = ',', default_value = "100,200,300,400,500")]
@@ -256,8 +256,11 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             if !(seconds.is_finite() && seconds >= 2.0) {
                 anyhow::bail!("--seconds must be at least 2, got {seconds}");
             }
+            let platform = crate::bench_service::platform_hiccups(5.0);
+            eprintln!("{}", serde_json::to_string(&platform)?);
             let points = crate::bench_service::capacity(&scenario, &twins, seconds, workers)?;
-            writeln!(out, "{}", serde_json::to_string_pretty(&points)?)?;
+            let report = serde_json::json!({"platform": platform, "counts": points});
+            writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
         }
         Command::Bench(BenchCommand::Trajectory { seconds, repeats }) => {
             if !(seconds.is_finite() && seconds >= 1.0) || repeats == 0 {

@@ -39,7 +39,9 @@ use cranetwin_dynamics::plant::vessel_arrays;
 use cranetwin_dynamics::{CraneModel, Plant};
 use nalgebra::{DMatrix, DVector, Matrix4, SMatrix, SVector};
 
-use crate::controller::{switching, ControlError, Controller, DesignReport, Measurement, Setpoint};
+use crate::controller::{
+    switching, ControlError, Controller, DesignReport, Measurement, Setpoint, SharedTerms,
+};
 
 /// How `σ_M` of (6.18) is chosen.
 #[derive(Debug, Clone, PartialEq)]
@@ -105,6 +107,8 @@ pub struct SecondOrderSlidingMode<M, const N: usize> {
     /// Indices of the actuated and unactuated coordinates.
     act: Vec<usize>,
     una: Vec<usize>,
+    /// The nominal `M`, `h` of the last sample.
+    shared: Option<SharedTerms<N>>,
 }
 
 /// At most this many actuators (the substeps and the sliding vector run on
@@ -180,6 +184,7 @@ impl<M: CraneModel<N>, const N: usize> SecondOrderSlidingMode<M, N> {
             report: DesignReport::default(),
             act: actuated::<M, N>(),
             una: unactuated::<M, N>(),
+            shared: None,
         })
     }
 
@@ -213,6 +218,13 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
         let vessel = self.model.effective_vessel(m.t, &m.vessel)?;
         let arrays = vessel_arrays(&vessel);
         let terms = self.model.inertial_terms(&m.q, &m.qd, &arrays);
+        self.shared = Some(SharedTerms {
+            t: m.t,
+            q: m.q,
+            qd: m.qd,
+            vessel: m.vessel,
+            terms,
+        });
         let (e_map, e0) = self.model.model.input_map(&m.q, &arrays[0]);
         let fr = self.model.friction_force(&m.qd, true);
         let chol = nalgebra::Cholesky::new(terms.mass_matrix)
@@ -418,6 +430,10 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
         self.last_t = None;
         let (SigmaM::Extremal(v) | SigmaM::Fixed(v)) = &self.gains.sigma_m;
         self.sigma_m.copy_from(v);
+    }
+
+    fn inertial_terms(&self) -> Option<&SharedTerms<N>> {
+        self.shared.as_ref()
     }
 
     fn design(&self) -> Option<&DesignReport> {

@@ -19,7 +19,14 @@ use super::registry::{keys, TwinEntry};
 /// A message for the publisher task.
 #[derive(Debug)]
 pub enum BusMsg {
-    Put { key: Arc<str>, payload: Arc<str> },
+    Put {
+        key: Arc<str>,
+        payload: Arc<str>,
+    },
+    /// Many puts at once: the workers collect their telemetry for a few
+    /// milliseconds and send it together, so the publisher task wakes at
+    /// that rate instead of once per message.
+    Batch(Vec<(Arc<str>, Arc<str>)>),
 }
 
 /// Sends to the publisher task; never blocks (called from the workers).
@@ -142,29 +149,44 @@ impl Bus {
     }
 }
 
+/// One put on the key's publisher, declared on first use.
+async fn put(
+    session: &Session,
+    publishers: &mut HashMap<Arc<str>, Publisher<'static>>,
+    key: Arc<str>,
+    payload: Arc<str>,
+) {
+    if !publishers.contains_key(&key) {
+        match session.declare_publisher(key.to_string()).await {
+            Ok(p) => {
+                publishers.insert(key.clone(), p);
+            }
+            Err(e) => {
+                eprintln!("cranetwin: zenoh publisher {key}: {e}");
+                return;
+            }
+        }
+    }
+    if let Some(p) = publishers.get(&key) {
+        let _ = p.put(payload.as_bytes().to_vec()).await;
+    }
+    // Keys of deleted twins: keep the map bounded.
+    if publishers.len() > 20_000 {
+        publishers.clear();
+    }
+}
+
 /// Publishes what the workers send, one publisher per key, declared once.
 async fn publisher_task(session: Session, mut rx: mpsc::UnboundedReceiver<BusMsg>) {
     let mut publishers: HashMap<Arc<str>, Publisher<'static>> = HashMap::new();
     while let Some(msg) = rx.recv().await {
         match msg {
             BusMsg::Put { key, payload } => {
-                if !publishers.contains_key(&key) {
-                    match session.declare_publisher(key.to_string()).await {
-                        Ok(p) => {
-                            publishers.insert(key.clone(), p);
-                        }
-                        Err(e) => {
-                            eprintln!("cranetwin: zenoh publisher {key}: {e}");
-                            continue;
-                        }
-                    }
-                }
-                if let Some(p) = publishers.get(&key) {
-                    let _ = p.put(payload.as_bytes().to_vec()).await;
-                }
-                // Keys of deleted twins: keep the map bounded.
-                if publishers.len() > 20_000 {
-                    publishers.clear();
+                put(&session, &mut publishers, key, payload).await;
+            }
+            BusMsg::Batch(items) => {
+                for (key, payload) in items {
+                    put(&session, &mut publishers, key, payload).await;
                 }
             }
         }

@@ -9,6 +9,7 @@ pub mod bus;
 pub mod config;
 pub mod error;
 pub mod plan;
+pub mod priority;
 pub mod registry;
 pub mod routes;
 pub mod scheduler;
@@ -26,7 +27,7 @@ use tokio::sync::mpsc;
 use self::bus::{Bus, BusHandle, BusMsg};
 use self::config::{ServeArgs, ServeConfig};
 use self::registry::{LiveMessage, Registry, StoredTwin, TwinEntry};
-use self::scheduler::{RunEnded, Scheduler, SchedulerStats, Sinks};
+use self::scheduler::{RunEnded, Scheduler, Sinks};
 use cranetwin_store::{self as store, Store, TwinFilter, WriterHandle};
 
 /// What every request handler sees.
@@ -87,13 +88,11 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
     load_twins(&store, &registry, &bus).await?;
 
     let (ended_tx, ended_rx) = mpsc::unbounded_channel();
-    let sinks = Sinks {
-        writer: writer.clone(),
-        bus: bus_handle.clone(),
-        ended: ended_tx,
-        stats: Arc::new(SchedulerStats::default()),
-    };
+    let sinks = Sinks::new(writer.clone(), bus_handle.clone(), ended_tx);
     let scheduler = Scheduler::start(config.workers, sinks);
+    // The workers keep their priority; HTTP, Zenoh and the store yield to
+    // them (serve/priority.rs).
+    priority::lower_all_but(scheduler::WORKER_THREAD_PREFIX);
     let listener = tokio::net::TcpListener::bind(config.listen)
         .await
         .map_err(|e| anyhow::anyhow!("listen on {}: {e}", config.listen))?;

@@ -21,8 +21,11 @@ use super::bus::{BusHandle, BusMsg};
 use super::registry::{track_sample, ActiveRun, LiveMessage, TwinEntry};
 use cranetwin_store::{RunFinish, RunStatus as StoredStatus, WriterHandle};
 
+/// Worker threads are named this and their index.
+pub const WORKER_THREAD_PREFIX: &str = "twin-worker";
+
 /// How often a worker wakes when all its runs are paced.
-const TICK: Duration = Duration::from_micros(500);
+const TICK: Duration = Duration::from_millis(2);
 /// Wall time a fast run may take per tick before the others get a turn.
 const FAST_SLICE: Duration = Duration::from_millis(4);
 /// Recorded rows are handed to the writer at least this often. With the
@@ -30,6 +33,9 @@ const FAST_SLICE: Duration = Duration::from_millis(4);
 /// hand-off is one chunk row in the store, so fewer hand-offs are fewer
 /// statements per commit.
 const FLUSH_EVERY: Duration = Duration::from_millis(500);
+/// Telemetry waits at most this long in a worker's outbox: one wake-up of
+/// the publisher task per worker and interval, not one per message.
+const TELEMETRY_EVERY: Duration = Duration::from_millis(10);
 
 /// What happened to a run, for the lifecycle task (store, events).
 #[derive(Debug)]
@@ -156,6 +162,33 @@ pub struct Sinks {
     pub bus: BusHandle,
     pub ended: tokio::sync::mpsc::UnboundedSender<RunEnded>,
     pub stats: Arc<SchedulerStats>,
+    /// The worker's telemetry not yet handed to the bus (each worker has
+    /// its own copy of the sinks).
+    pub outbox: std::cell::RefCell<Vec<(Arc<str>, Arc<str>)>>,
+}
+
+impl Sinks {
+    pub fn new(
+        writer: WriterHandle,
+        bus: BusHandle,
+        ended: tokio::sync::mpsc::UnboundedSender<RunEnded>,
+    ) -> Self {
+        Self {
+            writer,
+            bus,
+            ended,
+            stats: Arc::new(SchedulerStats::default()),
+            outbox: std::cell::RefCell::new(Vec::new()),
+        }
+    }
+
+    /// Hands the outbox to the bus.
+    fn send_telemetry(&self) {
+        let items = std::mem::take(&mut *self.outbox.borrow_mut());
+        if !items.is_empty() {
+            self.bus.send(BusMsg::Batch(items));
+        }
+    }
 }
 
 pub struct Scheduler {
@@ -178,7 +211,7 @@ impl Scheduler {
             let (sinks, shutdown) = (sinks.clone(), shutdown.clone());
             threads.push(
                 std::thread::Builder::new()
-                    .name(format!("twin-worker-{w}"))
+                    .name(format!("{WORKER_THREAD_PREFIX}-{w}"))
                     .spawn(move || worker(rx, sinks, shutdown))
                     .expect("spawn a worker thread"),
             );
@@ -218,6 +251,7 @@ fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
     let mut jobs: Vec<Job> = Vec::new();
     let mut lag_window = Instant::now();
     let mut window = WindowStats::default();
+    let mut telemetry_sent = Instant::now();
     loop {
         if shutdown.load(Ordering::Acquire) {
             while let Ok(job) = rx.try_recv() {
@@ -291,6 +325,10 @@ fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
                     finish(job, StoredStatus::Faulted, reason, &sinks);
                 }
             }
+        }
+        if telemetry_sent.elapsed() >= TELEMETRY_EVERY || jobs.is_empty() {
+            sinks.send_telemetry();
+            telemetry_sent = Instant::now();
         }
         if lag_window.elapsed() >= Duration::from_secs(1) || jobs.is_empty() {
             window.publish(&sinks.stats);
@@ -478,10 +516,7 @@ fn telemetry(job: &mut Job, sinks: &Sinks) {
     out.push('}');
     let json: Arc<str> = Arc::from(out.as_str());
     if let Some(key) = &job.state_key {
-        sinks.bus.send(BusMsg::Put {
-            key: key.clone(),
-            payload: json.clone(),
-        });
+        sinks.outbox.borrow_mut().push((key.clone(), json.clone()));
     }
     let _ = twin.live.send(LiveMessage {
         event: "state",
@@ -492,6 +527,8 @@ fn telemetry(job: &mut Job, sinks: &Sinks) {
 /// Ends a run: the last rows and the metrics to the store, the twin back to
 /// idle (or faulted), the lifecycle task told.
 fn finish(mut job: Job, status: StoredStatus, fault: Option<String>, sinks: &Sinks) {
+    // The run's last states go out before its end event.
+    sinks.send_telemetry();
     // The row of the current time, if it was not on the grid.
     if job.k > 0 && job.last_recorded_k != Some(job.k - 1) {
         job.pending.extend_from_slice(&job.row);

@@ -162,8 +162,16 @@ impl Service {
         }
     }
 
+    /// A GET; retried once when a pooled connection turns out closed (the
+    /// service closes a connection after refusing an oversized body, and
+    /// the client may reuse it before it sees the close), as HTTP clients
+    /// do for idempotent requests.
     pub fn get(&self, path: &str) -> Reply {
-        Self::reply(self.agent.get(format!("{}{path}", self.base)).call())
+        let url = format!("{}{path}", self.base);
+        match self.agent.get(&url).call() {
+            Err(ureq::Error::Io(_)) => Self::reply(self.agent.get(&url).call()),
+            r => Self::reply(r),
+        }
     }
 
     pub fn delete(&self, path: &str) -> Reply {

@@ -69,7 +69,7 @@ fn residual(
 
 /// Largest real part of the eigenvalues (the spectral abscissa); NaN
 /// when the eigenvalues cannot be computed ([`eigenvalues`]), so a
-/// stability check must be written `!(abscissa < 0.0)`.
+/// stability check must treat NaN as unstable.
 pub(crate) fn abscissa(m: &DMatrix<f64>) -> f64 {
     match eigenvalues(m) {
         Some(e) => e.iter().map(|e| e.re).fold(f64::NEG_INFINITY, f64::max),
@@ -175,7 +175,8 @@ pub fn care(
     // Newton-Kleinman polish: (A − S X)ᵀ X⁺ + X⁺ (A − S X) = −(Q + X S X).
     for _ in 0..2 {
         let acl = a - &s * &x;
-        if !(abscissa(&acl) < 0.0) {
+        let a = abscissa(&acl);
+        if a.is_nan() || a >= 0.0 {
             return Err(RiccatiError::NotStabilizable);
         }
         let rhs = q + &x * &s * &x;

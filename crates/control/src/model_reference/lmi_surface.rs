@@ -131,7 +131,7 @@ pub fn design(rm: &ReferenceModel, solution: &LmiSolution) -> Result<LmiSurface,
         * theta.transpose();
     let a1 = &pi * &rm.a_d * &p * &theta;
     let sliding_abscissa = abscissa(&a1);
-    if !(sliding_abscissa < 0.0) {
+    if sliding_abscissa.is_nan() || sliding_abscissa >= 0.0 {
         return Err(DesignError::NotHurwitz {
             what: "the sliding motion Π A_d P Θ",
             abscissa: sliding_abscissa,

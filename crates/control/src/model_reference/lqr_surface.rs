@@ -143,7 +143,7 @@ pub fn design(rm: &ReferenceModel, opts: &LqrSurfaceOptions) -> Result<LqrSurfac
     s_bar.view_mut((0, r), (m, m)).copy_from(&opts.s2);
     let sliding = &a11 - &a12 * &l_s;
     let sliding_abscissa = abscissa(&sliding);
-    if !(sliding_abscissa < 0.0) {
+    if sliding_abscissa.is_nan() || sliding_abscissa >= 0.0 {
         return Err(DesignError::NotHurwitz {
             what: "the sliding motion A11 − A12 L_s",
             abscissa: sliding_abscissa,

@@ -318,8 +318,8 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
         let h = dt_sample / g_.substeps as f64;
         let extremal = matches!(g_.sigma_m, SigmaM::Extremal(_));
         // The substeps run on preallocated vectors.
-        for i in 0..ma {
-            self.sigma[i] = s[i] - self.w[i];
+        for (i, si) in s.iter().enumerate().take(ma) {
+            self.sigma[i] = si - self.w[i];
             self.s_w[i] = self.w_dot[i] + g_.lambda_w[i] * self.w[i];
         }
         if h > 0.0 {

@@ -90,9 +90,9 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
     let (ended_tx, ended_rx) = mpsc::unbounded_channel();
     let sinks = Sinks::new(writer.clone(), bus_handle.clone(), ended_tx);
     let scheduler = Scheduler::start(config.workers, sinks);
-    // The workers keep their priority; HTTP, Zenoh and the store yield to
-    // them (serve/priority.rs).
-    priority::lower_all_but(scheduler::WORKER_THREAD_PREFIX);
+    // The workers and SQLite keep their priority; HTTP, Zenoh and the
+    // writer task yield to them (serve/priority.rs).
+    priority::lower_all_but(&[scheduler::WORKER_THREAD_PREFIX, priority::KEEP_SQLITE]);
     let listener = tokio::net::TcpListener::bind(config.listen)
         .await
         .map_err(|e| anyhow::anyhow!("listen on {}: {e}", config.listen))?;

@@ -3,8 +3,8 @@
 //! SQLite — competes with the workers for the same cores, and the kernel's
 //! fair scheduler hands it whole time slices: a worker preempted for a few
 //! milliseconds leaves its twins that far behind the wall clock. So once the
-//! workers run, every other thread is moved to a lower priority (nice
-//! [`BACKGROUND_NICE`]); threads they start later inherit it. Raising a
+//! workers run, every other thread but SQLite's is moved to a lower
+//! priority (nice [`BACKGROUND_NICE`]); threads they start later inherit it. Raising a
 //! nice value needs no privilege. Under full load the background threads
 //! still get about a tenth of a core each (the weight of nice 10 against
 //! nice 0), which the writer and the REST API need a fraction of.
@@ -12,11 +12,16 @@
 /// The nice value of every thread but the workers.
 pub const BACKGROUND_NICE: i32 = 10;
 
-/// Moves every thread of the process whose name does not start with
-/// `keep_prefix` to [`BACKGROUND_NICE`]. Returns how many were moved
+/// Threads that keep their priority besides the workers: SQLite's
+/// connection threads, where the store's commits run — durability (a
+/// crash loses at most the last second of samples) before REST latency.
+pub const KEEP_SQLITE: &str = "sqlx-sqlite";
+
+/// Moves every thread of the process whose name starts with none of
+/// `keep_prefixes` to [`BACKGROUND_NICE`]. Returns how many were moved
 /// (0 where per-thread priorities are not available).
 #[cfg(target_os = "linux")]
-pub fn lower_all_but(keep_prefix: &str) -> usize {
+pub fn lower_all_but(keep_prefixes: &[&str]) -> usize {
     let Ok(tasks) = std::fs::read_dir("/proc/self/task") else {
         return 0;
     };
@@ -30,7 +35,7 @@ pub fn lower_all_but(keep_prefix: &str) -> usize {
             continue;
         };
         let name = std::fs::read_to_string(task.path().join("comm")).unwrap_or_default();
-        if name.trim_end().starts_with(keep_prefix) {
+        if keep_prefixes.iter().any(|p| name.trim_end().starts_with(p)) {
             continue;
         }
         // SAFETY: setpriority takes plain integers; on Linux PRIO_PROCESS
@@ -44,7 +49,7 @@ pub fn lower_all_but(keep_prefix: &str) -> usize {
 }
 
 #[cfg(not(target_os = "linux"))]
-pub fn lower_all_but(_keep_prefix: &str) -> usize {
+pub fn lower_all_but(_keep_prefixes: &[&str]) -> usize {
     0
 }
 
@@ -78,7 +83,7 @@ mod tests {
         let kept = rx.recv().unwrap();
         let before = nice_of(kept);
         let handle = std::thread::spawn(|| {
-            let moved = lower_all_but("keep-me");
+            let moved = lower_all_but(&["keep-me", "also-kept"]);
             (moved, nice_of(tid()))
         });
         let (moved, own) = handle.join().unwrap();

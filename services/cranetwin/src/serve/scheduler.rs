@@ -454,9 +454,12 @@ fn step_once(job: &mut Job, sinks: &Sinks) -> StepStatus {
     status
 }
 
+/// A JSON number (shortest round trip, as serde_json writes it; a few
+/// times faster than `Display`, and telemetry formats ~40 numbers per
+/// message, 10,000 messages a second at 500 twins), or `null`.
 fn number(out: &mut String, v: f64) {
     if v.is_finite() {
-        let _ = write!(out, "{v}");
+        out.push_str(ryu::Buffer::new().format_finite(v));
     } else {
         out.push_str("null");
     }

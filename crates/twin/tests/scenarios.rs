@@ -249,3 +249,27 @@ fn leaving_a_limit_faults_the_run_cleanly() {
     assert!(f.t_s < 5.0);
     assert!(run.rows.iter().all(|v| !v.is_infinite()));
 }
+
+/// The plant's first RK4 stage reuses the `M`, `h` the 2-SMC computed at
+/// the same state when the controller's nominal model is the plant's
+/// (`controller.nominal` absent). Giving the same model explicitly as the
+/// nominal (without friction, as the default nominal has none) turns the
+/// sharing off and recomputes them: the runs must agree to the bit.
+#[test]
+fn shared_inertial_terms_change_nothing() {
+    for name in [
+        "6.3.2-smc2-boom-3d-waves.json",
+        "6.3.1-smc2-gantry-3d-waves.json",
+    ] {
+        let (_, shared) = scenarios().into_iter().find(|(f, _)| f == name).unwrap();
+        assert!(shared.controller.nominal.is_none(), "{name}");
+        let mut own = shared.clone();
+        let mut spec = serde_json::to_value(&shared.model).unwrap();
+        let n = shared.initial.q.len();
+        spec["friction"] = serde_json::json!({"viscous": vec![0.0; n], "coulomb": vec![0.0; n]});
+        own.controller.nominal = Some(serde_json::from_value(spec).unwrap());
+        let (a, b) = (run_scenario(&shared).unwrap(), run_scenario(&own).unwrap());
+        assert!(a.rows.len() > 1000, "{name}");
+        assert_eq!(trajectory_csv(&a), trajectory_csv(&b), "{name}");
+    }
+}

@@ -166,6 +166,21 @@ fn every_scenario_runs_and_meets_its_bounds() {
             assert!(coord("y").final_error.abs() < 0.05, "{file}");
             assert!(coord("l").final_error.abs() < 1e-3, "{file}");
             assert!(coord("delta").final_error.abs() < 1e-3, "{file}");
+            if s.name.ends_with("-designed") {
+                // The designed surface damps θ, which the printed gains
+                // leave swinging (sliding-motion damping ratio 1e-3).
+                let design = run.design.as_ref().unwrap();
+                assert!(design.get("sliding_min_damping_ratio").unwrap() > 0.3);
+                let t = run.column("t_s").unwrap();
+                let theta = run.column("theta").unwrap();
+                let late = t
+                    .iter()
+                    .zip(&theta)
+                    .filter(|(t, _)| **t >= 10.0)
+                    .map(|(_, v)| v.abs())
+                    .fold(0.0, f64::max);
+                assert!(late < 0.05, "{file}: theta {late} rad after 10 s");
+            }
         }
         if s.name.starts_with("observer-2smc-lab-gantry-3d") {
             // Sec. 4.5.4: the path is tracked despite wrong velocity

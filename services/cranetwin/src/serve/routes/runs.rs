@@ -24,6 +24,65 @@ use cranetwin_store::{
     self as store, new_id, now_ms, rfc3339_utc, NewRun, RunFilter, RunKind, RunRecord,
 };
 
+/// A run built and registered, ready for a worker: what a transfer and a
+/// simulation both go through.
+pub(crate) struct Prepared {
+    pub run: Arc<ActiveRun>,
+    pub acc: MetricsAccumulator,
+    pub columns: Vec<String>,
+    /// The scenario as stored with the run.
+    pub scenario_json: serde_json::Value,
+}
+
+/// The metrics accumulator and the registry's record of a run of
+/// `scenario` by `stepper`.
+pub(crate) fn prepare(
+    run_id: &str,
+    twin_id: Option<String>,
+    kind: &'static str,
+    pace: Pace,
+    scenario: &cranetwin_twin::Scenario,
+    stepper: &dyn cranetwin_twin::TwinStepper,
+) -> Prepared {
+    let layout = stepper.layout();
+    let spans = (0..layout.coordinates.len())
+        .map(|c| stepper.reference_span(c))
+        .collect();
+    let acc = MetricsAccumulator::new(
+        layout,
+        spans,
+        stepper.reference_end_s(),
+        scenario.surface_band,
+    );
+    let scenario_json = serde_json::to_value(scenario).unwrap_or_default();
+    let run = Arc::new(ActiveRun::new(
+        run_id.to_string(),
+        twin_id,
+        kind,
+        pace,
+        scenario.duration_s,
+        layout.columns.clone(),
+        scenario_json.clone(),
+        now_ms(),
+    ));
+    Prepared {
+        run,
+        acc,
+        columns: layout.columns.clone(),
+        scenario_json,
+    }
+}
+
+/// 202 with the run's id and where to find it.
+pub(crate) fn accepted(run_id: String) -> impl IntoResponse {
+    let location = format!("/api/v1/runs/{run_id}");
+    (
+        StatusCode::ACCEPTED,
+        [(header::LOCATION, location.clone())],
+        Json(RunAccepted { run_id, location }),
+    )
+}
+
 fn api_status(s: store::RunStatus) -> RunStatus {
     match s {
         store::RunStatus::Queued | store::RunStatus::Running => RunStatus::Running,
@@ -317,38 +376,23 @@ pub async fn simulate(
             ApiError::invalid(format!("scenario.{}", b.field), b.reason)
         }
     })?;
-    let layout = stepper.layout().clone();
-    let spans = (0..layout.coordinates.len())
-        .map(|c| stepper.reference_span(c))
-        .collect();
-    let acc = MetricsAccumulator::new(&layout, spans, stepper.reference_end_s(), s.surface_band);
     let run_id = new_id();
-    let scenario_json = serde_json::to_value(s).unwrap_or_default();
-    let run = Arc::new(ActiveRun::new(
-        run_id.clone(),
-        None,
-        "simulation",
-        req.pace,
-        s.duration_s,
-        layout.columns.clone(),
-        scenario_json.clone(),
-        now_ms(),
-    ));
+    let p = prepare(&run_id, None, "simulation", req.pace, s, stepper.as_ref());
     state.writer.run_started(NewRun {
         id: run_id.clone(),
         twin_id: None,
         kind: RunKind::Simulation,
-        config_json: serde_json::json!({"scenario": scenario_json, "pace": req.pace}).to_string(),
+        config_json: serde_json::json!({"scenario": p.scenario_json, "pace": req.pace}).to_string(),
         seed: 0,
-        columns: layout.columns.clone(),
+        columns: p.columns,
         status: store::RunStatus::Running,
     })?;
-    state.registry.insert_run(run.clone());
+    state.registry.insert_run(p.run.clone());
     let job = Job::new(
-        run,
+        p.run,
         None,
         stepper,
-        acc,
+        p.acc,
         s.name.clone(),
         s.record_every,
         usize::MAX,
@@ -360,10 +404,5 @@ pub async fn simulate(
         .scheduler
         .submit(job)
         .map_err(|_| ApiError::Unavailable)?;
-    let location = format!("/api/v1/runs/{run_id}");
-    Ok((
-        StatusCode::ACCEPTED,
-        [(header::LOCATION, location.clone())],
-        Json(RunAccepted { run_id, location }),
-    ))
+    Ok(accepted(run_id))
 }

@@ -16,7 +16,6 @@ use cranetwin_api::rest::{
     FeedBatch, FeedRejection, FeedResult, MotionSource, Problem, RunAccepted, TransferRequest,
     Twin, TwinCreate, TwinList, TwinState, TwinUpdate,
 };
-use cranetwin_twin::metrics::MetricsAccumulator;
 use cranetwin_twin::track::VesselTrack;
 use cranetwin_twin::LiveFeed;
 use serde::Deserialize;
@@ -27,7 +26,7 @@ use utoipa::IntoParams;
 use super::{ApiJson, ApiQuery, AppStateRef};
 use crate::serve::error::ApiError;
 use crate::serve::plan;
-use crate::serve::registry::{track_sample, ActiveRun, StoredTwin, TwinEntry};
+use crate::serve::registry::{track_sample, StoredTwin, TwinEntry};
 use crate::serve::scheduler::Job;
 use crate::serve::store_state;
 use cranetwin_store::{self as store, new_id, now_ms, NewRun, NewTwin, RunKind, TwinFilter};
@@ -313,30 +312,17 @@ pub async fn transfer(
             ApiError::invalid(plan::twin_field(&b.field), b.reason)
         }
     })?;
-    let layout = stepper.layout().clone();
-    let spans = (0..layout.coordinates.len())
-        .map(|c| stepper.reference_span(c))
-        .collect();
-    let acc = MetricsAccumulator::new(
-        &layout,
-        spans,
-        stepper.reference_end_s(),
-        scenario.surface_band,
-    );
-    let scenario_json = serde_json::to_value(&scenario).unwrap_or_default();
-    let run = Arc::new(ActiveRun::new(
-        run_id.clone(),
+    let p = super::runs::prepare(
+        &run_id,
         Some(id.clone()),
         "transfer",
         req.pace,
-        scenario.duration_s,
-        layout.columns.clone(),
-        scenario_json.clone(),
-        now_ms(),
-    ));
+        &scenario,
+        stepper.as_ref(),
+    );
     let telemetry_every = ((1.0 / (i.spec.telemetry_hz * scenario.step_s)).round() as usize).max(1);
-    let config =
-        serde_json::json!({"twin": i.spec, "transfer": req, "scenario": scenario_json}).to_string();
+    let config = serde_json::json!({"twin": i.spec, "transfer": req, "scenario": p.scenario_json})
+        .to_string();
     state
         .writer
         .run_started(NewRun {
@@ -345,25 +331,25 @@ pub async fn transfer(
             kind: RunKind::Transfer,
             config_json: config,
             seed: 0,
-            columns: layout.columns.clone(),
+            columns: p.columns,
             status: store::RunStatus::Running,
         })
         .map_err(ApiError::from)?;
     i.state = TwinState::Running;
     i.fault_reason = None;
-    i.current_run = Some(run.clone());
+    i.current_run = Some(p.run.clone());
     i.updated_at_ms = now_ms();
     drop(i);
     let _ = state
         .writer
         .twin_state(&id, store::TwinState::Running, None);
-    state.registry.insert_run(run.clone());
+    state.registry.insert_run(p.run.clone());
     let state_key: Arc<str> = Arc::from(keys::state_key(&twin.vessel, &twin.id).as_str());
     let job = Job::new(
-        run,
+        p.run,
         Some(twin.clone()),
         stepper,
-        acc,
+        p.acc,
         scenario.name.clone(),
         scenario.record_every,
         telemetry_every,
@@ -387,12 +373,7 @@ pub async fn transfer(
         event: "run",
         json: payload,
     });
-    let location = format!("/api/v1/runs/{run_id}");
-    Ok((
-        StatusCode::ACCEPTED,
-        [(header::LOCATION, location.clone())],
-        Json(RunAccepted { run_id, location }),
-    ))
+    Ok(super::runs::accepted(run_id))
 }
 
 /// Push live motion samples (format v1) to a twin whose motion source is

@@ -17,8 +17,10 @@
 //! away for up to ~100 ms a few times a second (steal time), whatever runs
 //! in the guest. No program here can keep every batch within a 1 ms control
 //! period, so the strict criterion (`strict_keeps_real_time`: no batch in
-//! the steady window ended more than one control period behind) fails at
-//! any load and only measures the platform. `keeps_real_time` asks instead
+//! the steady window ended more than one control period behind) fails once
+//! a window is long and busy enough to catch one of those gaps mid-batch
+//! (every count of 300 and more over 60 s; 20 twins over 6 s passed it),
+//! and then measures the platform, not the service. `keeps_real_time` asks instead
 //! that no run faulted and that at least 99.9 % of the steady window's
 //! batches ended within one control period of the wall clock (a platform
 //! gap costs about one late batch; an overloaded worker makes every batch

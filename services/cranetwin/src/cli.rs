@@ -259,7 +259,17 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             let platform = crate::bench_service::platform_hiccups(5.0);
             eprintln!("{}", serde_json::to_string(&platform)?);
             let points = crate::bench_service::capacity(&scenario, &twins, seconds, workers)?;
-            let report = serde_json::json!({"platform": platform, "counts": points});
+            // The largest count that kept real time (by each criterion),
+            // among those tried.
+            let largest = |ok: fn(&crate::bench_service::CapacityPoint) -> bool| {
+                points.iter().filter(|p| ok(p)).map(|p| p.twins).max()
+            };
+            let report = serde_json::json!({
+                "platform": platform,
+                "largest_twins_keeping_real_time": largest(|p| p.keeps_real_time),
+                "largest_twins_strict": largest(|p| p.strict_keeps_real_time),
+                "counts": points,
+            });
             writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
         }
         Command::Bench(BenchCommand::Trajectory { seconds, repeats }) => {

@@ -1,9 +1,9 @@
 //! The controller's own model of the plant: nominal parameters (which may
 //! differ from the plant's), evaluated at the measured state.
 
-use cranetwin_dynamics::plant::vessel_arrays;
+use cranetwin_dynamics::plant::{vessel_arrays, InertialTerms};
 use cranetwin_dynamics::{CraneModel, Plant};
-use nalgebra::{DMatrix, DVector, SVector};
+use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 
 use crate::controller::{ControlError, Measurement};
 
@@ -18,13 +18,26 @@ pub struct NominalTerms {
     pub input_offset: DVector<f64>,
 }
 
-/// Evaluates the nominal model. With `use_vessel = false` the controller
-/// ignores the vessel's motion (a crane without a motion sensor).
-pub fn nominal_terms<M: CraneModel<N>, const N: usize>(
+/// [`NominalTerms`] on fixed-size matrices (no allocation), with the
+/// vessel state the model saw and the whole inertial evaluation (energies,
+/// payload Jacobian) for laws that need more than `M` and `φ`.
+#[derive(Debug, Clone, Copy)]
+pub struct StaticNominalTerms<const N: usize> {
+    pub vessel: cranetwin_dynamics::VesselState,
+    pub terms: InertialTerms<f64, N>,
+    /// `E`: its first `m` columns are used.
+    pub input_map: SMatrix<f64, N, N>,
+    pub input_offset: SVector<f64, N>,
+}
+
+/// Evaluates the nominal model on fixed-size matrices. With
+/// `use_vessel = false` the controller ignores the vessel's motion (a
+/// crane without a motion sensor).
+pub fn nominal_terms_static<M: CraneModel<N>, const N: usize>(
     model: &Plant<M, N>,
     m: &Measurement<N>,
     use_vessel: bool,
-) -> Result<NominalTerms, ControlError> {
+) -> Result<StaticNominalTerms<N>, ControlError> {
     model.check_state(m.t, &m.q, &m.qd)?;
     let vessel = if use_vessel {
         model.effective_vessel(m.t, &m.vessel)?
@@ -33,13 +46,29 @@ pub fn nominal_terms<M: CraneModel<N>, const N: usize>(
     };
     let arrays = vessel_arrays(&vessel);
     let terms = model.inertial_terms(&m.q, &m.qd, &arrays);
-    let (e, e0) = model.model.input_map(&m.q, &arrays[0]);
+    let (input_map, input_offset) = model.model.input_map(&m.q, &arrays[0]);
+    Ok(StaticNominalTerms {
+        vessel,
+        terms,
+        input_map,
+        input_offset,
+    })
+}
+
+/// Evaluates the nominal model ([`nominal_terms_static`] as dynamic-size
+/// matrices, the input map cut to the actuators).
+pub fn nominal_terms<M: CraneModel<N>, const N: usize>(
+    model: &Plant<M, N>,
+    m: &Measurement<N>,
+    use_vessel: bool,
+) -> Result<NominalTerms, ControlError> {
+    let st = nominal_terms_static(model, m, use_vessel)?;
     let inputs = M::ACTUATORS.len();
     Ok(NominalTerms {
-        mass_matrix: DMatrix::from_fn(N, N, |i, j| terms.mass_matrix[(i, j)]),
-        phi: DVector::from_fn(N, |i, _| terms.bias[i]),
-        input_map: DMatrix::from_fn(N, inputs, |i, j| e[(i, j)]),
-        input_offset: DVector::from_fn(N, |i, _| e0[i]),
+        mass_matrix: DMatrix::from_fn(N, N, |i, j| st.terms.mass_matrix[(i, j)]),
+        phi: DVector::from_fn(N, |i, _| st.terms.bias[i]),
+        input_map: DMatrix::from_fn(N, inputs, |i, j| st.input_map[(i, j)]),
+        input_offset: DVector::from_fn(N, |i, _| st.input_offset[i]),
     })
 }
 

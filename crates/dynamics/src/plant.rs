@@ -581,9 +581,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     pub fn ground_sway(&self, q: &SVector<f64, N>, vessel: &VesselState) -> [f64; 2] {
         self.sway_of(q, &vessel.pose.to_array())
     }
-}
 
-impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     /// Ground-frame sway `δ`, its rate `δ̇` and its Jacobian `∂δ/∂q`
     /// (2 × N), exactly, by forward-mode AD: one pass with `N` directions
     /// for `∂δ/∂q` and one along the motion (`q̇`, the pose rate) for `δ̇`,

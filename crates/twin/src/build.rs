@@ -650,11 +650,19 @@ where
                 }),
             };
             let mut report = DesignReport::default();
-            let (gamma, lambda) = match (gamma, lambda, surface_design) {
-                (Some(g), Some(l), None) => (
-                    matrix(&f("gamma"), g, m, N)?,
-                    matrix(&f("lambda"), l, m, N)?,
-                ),
+            let (gamma, lambda, analysis) = match (gamma, lambda, surface_design) {
+                (Some(g), Some(l), None) => {
+                    let (g, l) = (
+                        matrix(&f("gamma"), g, m, N)?,
+                        matrix(&f("lambda"), l, m, N)?,
+                    );
+                    // What s = 0 leaves to the sway, linearised at q0:
+                    // reported, not enforced (the thesis's own gains are
+                    // runnable variants).
+                    let a = surface::analyse(&nom, &g, &l, sway, &q0)
+                        .map_err(|e| BuildError::new(f("operating_q"), e.to_string()))?;
+                    (g, l, a)
+                }
                 (None, None, Some(d)) => {
                     let designed =
                         surface::design_surface(&nom, sway, &q0, &d.state_weight_diag)
@@ -663,7 +671,7 @@ where
                         "riccati_relative_residual",
                         designed.riccati_relative_residual,
                     );
-                    (designed.gamma, designed.lambda)
+                    (designed.gamma, designed.lambda, designed.analysis)
                 }
                 _ => {
                     return Err(BuildError::new(
@@ -672,18 +680,9 @@ where
                     ))
                 }
             };
-            // What s = 0 leaves to the sway, linearised at q0: reported, not
-            // enforced (the thesis's own gains are runnable variants).
-            match surface::analyse(&nom, &gamma, &lambda, sway, &q0) {
-                Ok(a) => {
-                    report.matrix("sliding_eigenvalues_re_im", &a.eigenvalue_rows());
-                    report.scalar("sliding_abscissa", a.abscissa());
-                    report.scalar("sliding_min_damping_ratio", a.min_damping_ratio());
-                }
-                Err(e) => {
-                    return Err(BuildError::new(f("operating_q"), e.to_string()));
-                }
-            }
+            report.matrix("sliding_eigenvalues_re_im", &analysis.eigenvalue_rows());
+            report.scalar("sliding_abscissa", analysis.abscissa());
+            report.scalar("sliding_min_damping_ratio", analysis.min_damping_ratio());
             report.matrix("Gamma", &gamma);
             report.matrix("Lambda", &lambda);
             report.matrix("operating_q", &DMatrix::from_row_slice(1, N, q0.as_slice()));

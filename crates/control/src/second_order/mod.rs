@@ -35,13 +35,13 @@
 
 pub mod surface;
 
-use cranetwin_dynamics::plant::vessel_arrays;
 use cranetwin_dynamics::{CraneModel, Plant};
 use nalgebra::{DMatrix, DVector, Matrix4, SMatrix, SVector};
 
 use crate::controller::{
     switching, ControlError, Controller, DesignReport, Measurement, Setpoint, SharedTerms,
 };
+use crate::nominal::{nominal_terms_static, StaticNominalTerms};
 
 /// How `σ_M` of (6.18) is chosen.
 #[derive(Debug, Clone, PartialEq)]
@@ -214,10 +214,12 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
         // sample. Input-sized blocks are padded to 4 × 4 (identity on the
         // unused diagonal, so inverses keep the used block exact; nalgebra
         // inverts a 4 × 4 in closed form).
-        self.model.check_state(m.t, &m.q, &m.qd)?;
-        let vessel = self.model.effective_vessel(m.t, &m.vessel)?;
-        let arrays = vessel_arrays(&vessel);
-        let terms = self.model.inertial_terms(&m.q, &m.qd, &arrays);
+        let StaticNominalTerms {
+            vessel,
+            terms,
+            input_map: e_map,
+            input_offset: e0,
+        } = nominal_terms_static(&self.model, m, true)?;
         self.shared = Some(SharedTerms {
             t: m.t,
             q: m.q,
@@ -225,7 +227,6 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
             vessel: m.vessel,
             terms,
         });
-        let (e_map, e0) = self.model.model.input_map(&m.q, &arrays[0]);
         let fr = self.model.friction_force(&m.qd, true);
         let chol = nalgebra::Cholesky::new(terms.mass_matrix)
             .ok_or(ControlError::SingularInputGain { t: m.t })?;
@@ -317,7 +318,6 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
         self.last_t = Some(m.t);
         let h = dt_sample / g_.substeps as f64;
         let extremal = matches!(g_.sigma_m, SigmaM::Extremal(_));
-        // The substeps run on preallocated vectors.
         for (i, si) in s.iter().enumerate().take(ma) {
             self.sigma[i] = si - self.w[i];
             self.s_w[i] = self.w_dot[i] + g_.lambda_w[i] * self.w[i];
@@ -326,6 +326,8 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
             // The substeps on stack arrays: `substeps` (20 in the thesis
             // scenarios) passes per sample, each a few flops per input; the
             // dynamic-size vector operations cost more than the arithmetic.
+            // G⁻¹ as plain arrays: the substep loop below indexes it
+            // 20 × m² times per sample.
             let mut gi = [[0.0; MAXA]; MAXA];
             for (i, row) in gi.iter_mut().enumerate().take(ma) {
                 for (j, g) in row.iter_mut().enumerate().take(ma) {

@@ -84,10 +84,6 @@ pub struct DesignedSurface {
     pub analysis: SurfaceAnalysis,
 }
 
-fn actuated<M: CraneModel<N>, const N: usize>() -> Vec<usize> {
-    (0..N).filter(|i| M::COORDINATES[*i].actuated).collect()
-}
-
 /// `P`: `q − q0 ↦ e` at `(q0, 0)` on a still vessel.
 fn error_map<M: CraneModel<N>, const N: usize>(
     model: &Plant<M, N>,
@@ -97,8 +93,7 @@ fn error_map<M: CraneModel<N>, const N: usize>(
     let mut p = DMatrix::identity(N, N);
     if frame == SwayFrame::Ground {
         let (_, _, j) = model.ground_sway_jacobian(q0, &SVector::zeros(), &VesselState::STILL);
-        let una = (0..N).filter(|i| !M::COORDINATES[*i].actuated);
-        for (k, i) in una.enumerate() {
+        for (k, i) in super::unactuated::<M, N>().into_iter().enumerate() {
             for c in 0..N {
                 p[(i, c)] = j[(k, c)];
             }
@@ -146,12 +141,21 @@ pub fn analyse<M: CraneModel<N>, const N: usize>(
 ) -> Result<SurfaceAnalysis, DesignError> {
     check_shapes::<M, N>(gamma, lambda)?;
     let rm = linearisation(model, q0)?;
-    let p = error_map(model, frame, q0);
-    let m = M::ACTUATORS.len();
-    let mut s_x = DMatrix::zeros(m, 2 * N);
-    s_x.view_mut((0, 0), (m, N)).copy_from(&(lambda * &p));
-    s_x.view_mut((0, N), (m, N)).copy_from(&(gamma * &p));
-    let eigenvalues = sliding_eigenvalues(&rm, &s_x)?;
+    analyse_on(&rm, &error_map(model, frame, q0), gamma, lambda)
+}
+
+/// [`analyse`] on a linearisation and error map already at hand.
+fn analyse_on(
+    rm: &ReferenceModel,
+    p: &DMatrix<f64>,
+    gamma: &DMatrix<f64>,
+    lambda: &DMatrix<f64>,
+) -> Result<SurfaceAnalysis, DesignError> {
+    let (m, n) = gamma.shape();
+    let mut s_x = DMatrix::zeros(m, 2 * n);
+    s_x.view_mut((0, 0), (m, n)).copy_from(&(lambda * p));
+    s_x.view_mut((0, n), (m, n)).copy_from(&(gamma * p));
+    let eigenvalues = sliding_eigenvalues(rm, &s_x)?;
     Ok(SurfaceAnalysis { s_x, eigenvalues })
 }
 
@@ -187,19 +191,21 @@ pub fn design_surface<M: CraneModel<N>, const N: usize>(
         },
     )?;
     let s_x = lqr.s_x();
-    let p_inv = error_map(model, frame, q0)
+    let p = error_map(model, frame, q0);
+    let p_inv = p
+        .clone()
         .try_inverse()
         .ok_or(DesignError::Singular("∂e/∂q (the ground-frame sway map)"))?;
     let lambda_full = s_x.columns(0, N) * &p_inv;
     let gamma_full = s_x.columns(N, N) * &p_inv;
-    let act = actuated::<M, N>();
+    let act = super::actuated::<M, N>();
     let g_a_inv = gamma_full
         .select_columns(act.iter())
         .try_inverse()
         .ok_or(DesignError::Singular("Γ_a of the designed surface"))?;
     let gamma = &g_a_inv * gamma_full;
     let lambda = &g_a_inv * lambda_full;
-    let analysis = analyse(model, &gamma, &lambda, frame, q0)?;
+    let analysis = analyse_on(&rm, &p, &gamma, &lambda)?;
     Ok(DesignedSurface {
         gamma,
         lambda,

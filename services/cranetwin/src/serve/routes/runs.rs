@@ -24,18 +24,9 @@ use cranetwin_store::{
     self as store, new_id, now_ms, rfc3339_utc, NewRun, RunFilter, RunKind, RunRecord,
 };
 
-/// A run built and registered, ready for a worker: what a transfer and a
-/// simulation both go through.
-pub(crate) struct Prepared {
-    pub run: Arc<ActiveRun>,
-    pub acc: MetricsAccumulator,
-    pub columns: Vec<String>,
-    /// The scenario as stored with the run.
-    pub scenario_json: serde_json::Value,
-}
-
 /// The metrics accumulator and the registry's record of a run of
-/// `scenario` by `stepper`.
+/// `scenario` by `stepper` (the record keeps the columns and the scenario
+/// as stored): what a transfer and a simulation both go through.
 pub(crate) fn prepare(
     run_id: &str,
     twin_id: Option<String>,
@@ -43,7 +34,7 @@ pub(crate) fn prepare(
     pace: Pace,
     scenario: &cranetwin_twin::Scenario,
     stepper: &dyn cranetwin_twin::TwinStepper,
-) -> Prepared {
+) -> (Arc<ActiveRun>, MetricsAccumulator) {
     let layout = stepper.layout();
     let spans = (0..layout.coordinates.len())
         .map(|c| stepper.reference_span(c))
@@ -54,7 +45,6 @@ pub(crate) fn prepare(
         stepper.reference_end_s(),
         scenario.surface_band,
     );
-    let scenario_json = serde_json::to_value(scenario).unwrap_or_default();
     let run = Arc::new(ActiveRun::new(
         run_id.to_string(),
         twin_id,
@@ -62,15 +52,10 @@ pub(crate) fn prepare(
         pace,
         scenario.duration_s,
         layout.columns.clone(),
-        scenario_json.clone(),
+        serde_json::to_value(scenario).unwrap_or_default(),
         now_ms(),
     ));
-    Prepared {
-        run,
-        acc,
-        columns: layout.columns.clone(),
-        scenario_json,
-    }
+    (run, acc)
 }
 
 /// 202 with the run's id and where to find it.
@@ -377,22 +362,22 @@ pub async fn simulate(
         }
     })?;
     let run_id = new_id();
-    let p = prepare(&run_id, None, "simulation", req.pace, s, stepper.as_ref());
+    let (run, acc) = prepare(&run_id, None, "simulation", req.pace, s, stepper.as_ref());
     state.writer.run_started(NewRun {
         id: run_id.clone(),
         twin_id: None,
         kind: RunKind::Simulation,
-        config_json: serde_json::json!({"scenario": p.scenario_json, "pace": req.pace}).to_string(),
+        config_json: serde_json::json!({"scenario": run.scenario, "pace": req.pace}).to_string(),
         seed: 0,
-        columns: p.columns,
+        columns: run.columns.clone(),
         status: store::RunStatus::Running,
     })?;
-    state.registry.insert_run(p.run.clone());
+    state.registry.insert_run(run.clone());
     let job = Job::new(
-        p.run,
+        run,
         None,
         stepper,
-        p.acc,
+        acc,
         s.name.clone(),
         s.record_every,
         usize::MAX,

@@ -312,7 +312,7 @@ pub async fn transfer(
             ApiError::invalid(plan::twin_field(&b.field), b.reason)
         }
     })?;
-    let p = super::runs::prepare(
+    let (run, acc) = super::runs::prepare(
         &run_id,
         Some(id.clone()),
         "transfer",
@@ -321,8 +321,8 @@ pub async fn transfer(
         stepper.as_ref(),
     );
     let telemetry_every = ((1.0 / (i.spec.telemetry_hz * scenario.step_s)).round() as usize).max(1);
-    let config = serde_json::json!({"twin": i.spec, "transfer": req, "scenario": p.scenario_json})
-        .to_string();
+    let config =
+        serde_json::json!({"twin": i.spec, "transfer": req, "scenario": run.scenario}).to_string();
     state
         .writer
         .run_started(NewRun {
@@ -331,25 +331,25 @@ pub async fn transfer(
             kind: RunKind::Transfer,
             config_json: config,
             seed: 0,
-            columns: p.columns,
+            columns: run.columns.clone(),
             status: store::RunStatus::Running,
         })
         .map_err(ApiError::from)?;
     i.state = TwinState::Running;
     i.fault_reason = None;
-    i.current_run = Some(p.run.clone());
+    i.current_run = Some(run.clone());
     i.updated_at_ms = now_ms();
     drop(i);
     let _ = state
         .writer
         .twin_state(&id, store::TwinState::Running, None);
-    state.registry.insert_run(p.run.clone());
+    state.registry.insert_run(run.clone());
     let state_key: Arc<str> = Arc::from(keys::state_key(&twin.vessel, &twin.id).as_str());
     let job = Job::new(
-        p.run,
+        run,
         Some(twin.clone()),
         stepper,
-        p.acc,
+        acc,
         scenario.name.clone(),
         scenario.record_every,
         telemetry_every,

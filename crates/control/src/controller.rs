@@ -128,17 +128,17 @@ impl DesignReport {
     }
 }
 
-/// The switching function of the sliding-mode laws: `sign(s)` (0 at 0) or,
-/// with a boundary layer `ε > 0`, the saturation `sat(s/ε)`.
+/// The switching function of the sliding-mode laws: `sign(s)` (0 at 0 and
+/// for NaN) or, with a boundary layer `ε > 0`, the saturation `sat(s/ε)`.
+///
+/// The sign is computed without a branch: on a sliding surface `s`
+/// chatters about 0, so a branch on its sign is mispredicted about every
+/// other time, and the 2-SMC takes it 120 times per sample.
 pub fn switching(s: f64, boundary_layer: f64) -> f64 {
     if boundary_layer > 0.0 {
         (s / boundary_layer).clamp(-1.0, 1.0)
-    } else if s > 0.0 {
-        1.0
-    } else if s < 0.0 {
-        -1.0
     } else {
-        0.0
+        f64::from(u8::from(s > 0.0)) - f64::from(u8::from(s < 0.0))
     }
 }
 
@@ -248,6 +248,28 @@ impl<const N: usize> Sampled<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn switching_is_the_sign_or_the_saturation() {
+        let tiny = f64::MIN_POSITIVE * f64::EPSILON;
+        for (s, sign) in [
+            (2.5_f64, 1.0_f64),
+            (-2.5, -1.0),
+            (tiny, 1.0),
+            (-tiny, -1.0),
+            (f64::INFINITY, 1.0),
+            (f64::NEG_INFINITY, -1.0),
+            (0.0, 0.0),
+            (-0.0, 0.0),
+            (f64::NAN, 0.0),
+        ] {
+            let got = switching(s, 0.0);
+            assert_eq!(got.to_bits(), sign.to_bits(), "sign({s}) = {got}");
+        }
+        assert_eq!(switching(0.05, 0.1), 0.5);
+        assert_eq!(switching(-3.0, 0.1), -1.0);
+        assert_eq!(switching(3.0, 0.1), 1.0);
+    }
 
     /// u = t (to see the hold) for one actuator.
     struct Clock;

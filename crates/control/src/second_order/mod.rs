@@ -111,6 +111,13 @@ pub struct SecondOrderSlidingMode<M, const N: usize> {
     shared: Option<SharedTerms<N>>,
 }
 
+/// `if c { a } else { b }` by bit masks, so that it stays branch-free
+/// (a data-dependent branch on a chattering σ is mispredicted often).
+fn select(c: bool, a: f64, b: f64) -> f64 {
+    let mask = u64::from(c).wrapping_neg();
+    f64::from_bits((a.to_bits() & mask) | (b.to_bits() & !mask))
+}
+
 /// At most this many actuators (the substeps and the sliding vector run on
 /// arrays of this size).
 const MAXA: usize = 4;
@@ -354,22 +361,20 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
                 load(&self.sigma_prev),
             );
             let mut s_w = load(&self.s_w);
+            let mut sig_dir = [0.0; MAXA];
+            sig_dir[..ma].copy_from_slice(&self.sigma_dir);
             let mut rhs = [0.0; MAXA];
             for _ in 0..g_.substeps {
                 for i in 0..ma {
+                    // σ chatters once sliding: the extremum test and the
+                    // direction's update are selects, not branches.
                     let sigma = s[i] - w[i];
                     let diff = sigma - sig_prev[i];
                     let dir = diff.signum();
-                    if extremal
-                        && diff != 0.0
-                        && self.sigma_dir[i] != 0.0
-                        && dir != self.sigma_dir[i]
-                    {
-                        sig_m[i] = sig_prev[i];
-                    }
-                    if diff != 0.0 {
-                        self.sigma_dir[i] = dir;
-                    }
+                    let moved = diff != 0.0;
+                    let turned = extremal & moved & (sig_dir[i] != 0.0) & (dir != sig_dir[i]);
+                    sig_m[i] = select(turned, sig_prev[i], sig_m[i]);
+                    sig_dir[i] = select(moved, dir, sig_dir[i]);
                     sig[i] = sigma;
                     sig_prev[i] = sigma;
                     s_w[i] = w_dot[i] + g_.lambda_w[i] * w[i];
@@ -402,6 +407,7 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
             store(&mut self.sigma_prev, &sig_prev);
             store(&mut self.s_w, &s_w);
             store(&mut self.rhs, &rhs);
+            self.sigma_dir.copy_from_slice(&sig_dir[..ma]);
         }
         for (i, o) in out.iter_mut().enumerate().take(ma) {
             let mut v = 0.0;

@@ -13,6 +13,7 @@ pub mod forces;
 pub mod integrate;
 pub mod linearize;
 pub mod model;
+pub mod path_jet;
 pub mod plant;
 pub mod signal;
 pub mod spec;

@@ -18,13 +18,18 @@
 //! principle in generalised coordinates, identical to Euler-Lagrange (3.1)
 //! for `L = T − V`.
 //!
-//! Two forward-mode passes give everything exactly: a Jacobian pass with
-//! an `N`-wide dual number over `q` at the instant, and a second-order pass
-//! with a `Dual2` along the path `(q + s q̇, t + s)`, whose second
-//! derivative is `a0` (and `d²R/ds²` for the rotors).
+//! One forward-mode pass gives everything exactly: the kinematics evaluated
+//! on a [`PathJet`], which carries the gradient over `q` at the instant
+//! (the Jacobians) and the first and second derivatives along the path
+//! `(q + s q̇, t + s)`, whose second derivative is `a0` (and `d²R/ds²` for
+//! the rotors). Each part follows the rules of the number type it stands
+//! for (an `N`-wide `DualVec`, a `Dual2`) to the bit; sharing the real part
+//! computes every sine and cosine of the angles once.
 
 use nalgebra::{Const, Matrix3, SMatrix, SVector, Vector3, U1};
 use num_dual::{Dual2, Dual64, DualNum, DualVec};
+
+use crate::path_jet::PathJet;
 
 use crate::error::{ParamError, StepError};
 use crate::forces::{CoulombLaw, Friction, WindDrag, WindLoad};
@@ -98,7 +103,26 @@ pub struct GroundSwayJets<const N: usize> {
     pub jacobian: SMatrix<f64, 2, N>,
 }
 
+/// The fused number of the plant's kinematics pass, over `S`.
+type Fused<S, const N: usize> = PathJet<S, f64, Const<N>>;
+
 impl<const N: usize> GroundSwayJets<N> {
+    /// From the sway evaluated on the fused pass: value, Jacobian (its
+    /// gradient) and rate (its first derivative along the motion).
+    fn from_path(d: &[Fused<f64, N>; 2]) -> Self {
+        let mut jacobian = SMatrix::<f64, 2, N>::zeros();
+        for (r, x) in d.iter().enumerate() {
+            for k in 0..N {
+                jacobian[(r, k)] = x.grad[k];
+            }
+        }
+        GroundSwayJets {
+            delta: [d[0].re, d[1].re],
+            rate: [d[0].v1, d[1].v1],
+            jacobian,
+        }
+    }
+
     /// From the sway evaluated on an `N`-wide jet over `q` (value and
     /// Jacobian) and on a first-order jet along the motion (rate).
     fn from_jets<T: FirstDerivative>(over_q: &[Jet<f64, N>; 2], along: &[T; 2]) -> Self {
@@ -269,10 +293,10 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     }
 
     /// [`Self::inertial_terms`] and the ground-frame sway with its rate
-    /// and Jacobian ([`Self::ground_sway_jacobian`]), from the same two
-    /// kinematics passes: the sway needs nothing the inertial terms did not
+    /// and Jacobian ([`Self::ground_sway_jacobian`]), from the same
+    /// kinematics pass: the sway needs nothing the inertial terms did not
     /// already evaluate (the rope's ends and the radial axis are bodies of
-    /// both passes), so a controller that needs both pays for one.
+    /// the pass), so a controller that needs both pays for one.
     pub fn inertial_terms_and_ground_sway(
         &self,
         q: &SVector<f64, N>,
@@ -280,45 +304,41 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         vessel: &[[f64; 6]; 3],
     ) -> (InertialTerms<f64, N>, GroundSwayJets<N>) {
         let (terms, sway) = self.evaluate_passes::<f64, true>(q, qd, vessel);
-        let (over_q, along) = sway.expect("asked for the sway");
-        (terms, GroundSwayJets::from_jets(&over_q, &along))
+        (
+            terms,
+            GroundSwayJets::from_path(&sway.expect("asked for the sway")),
+        )
     }
 
-    /// The two forward-mode passes of the module doc at one state, and
-    /// what is made of them: the inertial terms, and with `SWAY` the
-    /// ground-frame sway on both passes' numbers. One function, so that
-    /// the passes' bodies (a few kB of jets) stay where they were built.
-    #[allow(clippy::type_complexity)]
+    /// The forward-mode pass of the module doc at one state, and what is
+    /// made of it: the inertial terms, and with `SWAY` the ground-frame sway
+    /// on the same numbers. One function, so that the pass's bodies (a few
+    /// kB of jets) stay where they were built.
     fn evaluate_passes<S: DualNum<f64> + Copy, const SWAY: bool>(
         &self,
         q: &SVector<S, N>,
         qd: &SVector<S, N>,
         vessel: &[[S; 6]; 3],
-    ) -> (
-        InertialTerms<S, N>,
-        Option<([Jet<S, N>; 2], [Dual2<S, f64>; 2])>,
-    ) {
+    ) -> (InertialTerms<S, N>, Option<[Fused<S, N>; 2]>) {
         let zero = S::zero();
         let g = self.model.gravity();
         let masses = self.model.point_masses();
         let inertias = self.model.rotor_inertias();
 
-        // Pass B first: second derivative along (q + s q̇, t + s). Its real
-        // part also gives the vessel placement at the instant for pass A.
+        // The vessel's placement along (t + s): second-order jets of time.
         let jets = pose_jets(&vessel[0], &vessel[1], &vessel[2]);
         // The vessel arrays are constants of S (no derivative parts), so an
         // angle whose value, rate and acceleration are zero vanishes.
         let still = |i: usize| (0..3).all(|k| vessel[k][i].re() == 0.0);
         let place_b = Placement::at_instant_masked(&jets, [still(3), still(4), still(5)]);
         let rot: Matrix3<S> = place_b.r_wv_rot.map(|x| x.re);
-        let q_b: SVector<Dual2<S, f64>, N> = SVector::from_fn(|i, _| Dual2::new(q[i], qd[i], zero));
-        let mut bodies_b = Bodies::<Dual2<S, f64>>::zeros();
-        self.model.kinematics(&q_b, &mut bodies_b);
-
-        // Pass A: Jacobians in the vessel frame at the instant.
-        let q_a: SVector<Jet<S, N>, N> = SVector::from_fn(|i, _| Jet::from_re(q[i]).derivative(i));
-        let mut bodies_a = Bodies::<Jet<S, N>>::zeros();
-        self.model.kinematics(&q_a, &mut bodies_a);
+        // The crane in the vessel frame, over q at the instant and along
+        // (q + s q̇).
+        let q_f: SVector<Fused<S, N>, N> =
+            SVector::from_fn(|i, _| Fused::coordinate(i, q[i], qd[i]));
+        let mut bodies = Bodies::<Fused<S, N>>::zeros();
+        self.model.kinematics(&q_f, &mut bodies);
+        let path3 = |v: &Vector3<Fused<S, N>>| v.map(|x| x.path());
 
         let mut mass_matrix = SMatrix::<S, N, N>::from_element(zero);
         let mut bias = SVector::<S, N>::from_element(zero);
@@ -329,12 +349,12 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
 
         for (k, &m) in masses.iter().enumerate().take(M::POINTS) {
             // J_W = R_WV ∂p_V/∂q + ∂p_world/∂q.
-            let jv = eps_rows::<S, N>(&bodies_a.points[k].in_vessel);
-            let jw = eps_rows::<S, N>(&bodies_a.points[k].in_world);
+            let jv = grad_rows::<S, N>(&bodies.points[k].in_vessel);
+            let jw = grad_rows::<S, N>(&bodies.points[k].in_world);
             let jac: SMatrix<S, 3, N> = rot * jv + jw;
             let pb = place_b.r_wv
-                + place_b.r_wv_rot * bodies_b.points[k].in_vessel
-                + bodies_b.points[k].in_world;
+                + place_b.r_wv_rot * path3(&bodies.points[k].in_vessel)
+                + path3(&bodies.points[k].in_world);
             let vel = Vector3::new(pb[0].v1, pb[1].v1, pb[2].v1);
             let acc_g = Vector3::new(pb[0].v2, pb[1].v2, pb[2].v2 + S::from(g));
             // M += m JᵀJ, h += m Jᵀ (a0 + g ẑ).
@@ -369,14 +389,13 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         };
         for (r, inertia) in inertias.iter().enumerate().take(M::ROTORS.min(MAX_ROTORS)) {
             // Ω_j = vee(R_Vᵀ ∂R_V/∂q_j): the vessel's rotation cancels.
-            let ra = &bodies_a.rotors[r].in_vessel;
-            let r_re: Matrix3<S> = ra.map(|x| x.re);
+            let rf = &bodies.rotors[r].in_vessel;
+            let r_re: Matrix3<S> = rf.map(|x| x.re);
             let mut d: [Matrix3<S>; N] = [Matrix3::from_element(zero); N];
             for a in 0..3 {
                 for b in 0..3 {
-                    let e = ra[(a, b)].eps.unwrap_generic(Const::<N>, U1);
-                    for j in 0..N {
-                        d[j][(a, b)] = e[j];
+                    for (dj, g) in d.iter_mut().zip(rf[(a, b)].grad.iter()) {
+                        dj[(a, b)] = *g;
                     }
                 }
             }
@@ -390,10 +409,9 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
             // Body rates of R_W = R_WV R_V without forming the product:
             // ω = R_Vᵀ ω_V + vee(R_Vᵀ Ṙ_V),
             // α0 = R_Vᵀ α_V + Ṙ_Vᵀ ω_V + vee(skew(R_Vᵀ R̈_V)).
-            let rb = &bodies_b.rotors[r].in_vessel;
-            let r0: Matrix3<S> = rb.map(|x| x.re);
-            let r1: Matrix3<S> = rb.map(|x| x.v1);
-            let r2: Matrix3<S> = rb.map(|x| x.v2);
+            let r0 = r_re;
+            let r1: Matrix3<S> = rf.map(|x| x.v1);
+            let r2: Matrix3<S> = rf.map(|x| x.v2);
             let omega = r0.tr_mul(&omega_v) + vee_of_transpose_product(&r0, &r1);
             let alpha0 =
                 r0.tr_mul(&alpha_v) + r1.tr_mul(&omega_v) + vee_of_transpose_product(&r0, &r2);
@@ -427,11 +445,8 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
             }
         }
         let sway = SWAY.then(|| {
-            let rot_a: Matrix3<Jet<S, N>> = rot.map(Jet::from_re);
-            (
-                sway_from_bodies::<_, M, N>(&bodies_a, &rot_a),
-                sway_from_bodies::<_, M, N>(&bodies_b, &place_b.r_wv_rot),
-            )
+            let rot_f: Matrix3<Fused<S, N>> = place_b.r_wv_rot.map(Fused::along);
+            sway_from_bodies::<_, M, N>(&bodies, &rot_f)
         });
         (
             InertialTerms {
@@ -782,15 +797,12 @@ pub fn vessel_arrays(v: &VesselState) -> [[f64; 6]; 3] {
     ]
 }
 
-/// The derivative parts of a vector of jets as a `3 × N` matrix.
-fn eps_rows<S: DualNum<f64> + Copy, const N: usize>(
-    v: &Vector3<DualVec<S, f64, Const<N>>>,
-) -> SMatrix<S, 3, N> {
+/// The gradients of a vector of fused numbers as a `3 × N` matrix.
+fn grad_rows<S: DualNum<f64> + Copy, const N: usize>(v: &Vector3<Fused<S, N>>) -> SMatrix<S, 3, N> {
     let mut out = SMatrix::<S, 3, N>::from_element(S::zero());
     for r in 0..3 {
-        let e = v[r].eps.unwrap_generic(Const::<N>, U1);
         for j in 0..N {
-            out[(r, j)] = e[j];
+            out[(r, j)] = v[r].grad[j];
         }
     }
     out

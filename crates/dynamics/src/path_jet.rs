@@ -22,7 +22,7 @@ use std::ops::{
 
 use nalgebra::allocator::Allocator;
 use nalgebra::{Const, DefaultAllocator, Dim, OVector, SVector};
-use num_dual::{Dual2, DualNum, DualNumFloat, DualStruct, DualVec};
+use num_dual::{Dual2, DualNum, DualNumFloat, DualStruct};
 // num-dual's own macros implement the number traits from the rules below;
 // they call each other unqualified.
 use num_dual::{
@@ -98,15 +98,6 @@ impl<T: DualNum<F>, F, const N: usize> PathJet<T, F, Const<N>> {
     #[inline]
     pub fn along(d: Dual2<T, F>) -> Self {
         Self::new(d.re, SVector::from_element(T::zero()), d.v1, d.v2)
-    }
-
-    /// The gradient part as the `N`-wide jet it replaces.
-    #[inline]
-    pub fn jet(&self) -> DualVec<T, F, Const<N>> {
-        DualVec::new(
-            self.re.clone(),
-            num_dual::Derivative::some(self.grad.clone()),
-        )
     }
 
     /// The path part as the second-order dual number it replaces.
@@ -206,7 +197,7 @@ impl_dual!(PathJet, [grad, v1, v2], [D], [D]);
 #[cfg(test)]
 mod tests {
     use super::*;
-    use num_dual::Dual2_64;
+    use num_dual::{Dual2_64, DualVec};
 
     type J = PathJet<f64, f64, Const<3>>;
     type V = DualVec<f64, f64, Const<3>>;

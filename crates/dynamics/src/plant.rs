@@ -29,11 +29,10 @@
 use nalgebra::{Const, Matrix3, SMatrix, SVector, Vector3, U1};
 use num_dual::{Dual2, Dual64, DualNum, DualVec};
 
-use crate::path_jet::PathJet;
-
 use crate::error::{ParamError, StepError};
 use crate::forces::{CoulombLaw, Friction, WindDrag, WindLoad};
 use crate::model::{Bodies, CoordinateKind, CraneModel, VesselCoupling, MAX_ROTORS};
+use crate::path_jet::PathJet;
 use crate::vessel::{pose_jets, rotation_zyx, Placement, VesselState};
 
 /// Everything outside the crane at one instant.
@@ -289,7 +288,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         qd: &SVector<S, N>,
         vessel: &[[S; 6]; 3],
     ) -> InertialTerms<S, N> {
-        self.evaluate_passes::<S, false>(q, qd, vessel).0
+        self.evaluate_pass::<S, false>(q, qd, vessel).0
     }
 
     /// [`Self::inertial_terms`] and the ground-frame sway with its rate
@@ -303,7 +302,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         qd: &SVector<f64, N>,
         vessel: &[[f64; 6]; 3],
     ) -> (InertialTerms<f64, N>, GroundSwayJets<N>) {
-        let (terms, sway) = self.evaluate_passes::<f64, true>(q, qd, vessel);
+        let (terms, sway) = self.evaluate_pass::<f64, true>(q, qd, vessel);
         (
             terms,
             GroundSwayJets::from_path(&sway.expect("asked for the sway")),
@@ -314,7 +313,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     /// made of it: the inertial terms, and with `SWAY` the ground-frame sway
     /// on the same numbers. One function, so that the pass's bodies (a few
     /// kB of jets) stay where they were built.
-    fn evaluate_passes<S: DualNum<f64> + Copy, const SWAY: bool>(
+    fn evaluate_pass<S: DualNum<f64> + Copy, const SWAY: bool>(
         &self,
         q: &SVector<S, N>,
         qd: &SVector<S, N>,
@@ -330,8 +329,8 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         // The vessel arrays are constants of S (no derivative parts), so an
         // angle whose value, rate and acceleration are zero vanishes.
         let still = |i: usize| (0..3).all(|k| vessel[k][i].re() == 0.0);
-        let place_b = Placement::at_instant_masked(&jets, [still(3), still(4), still(5)]);
-        let rot: Matrix3<S> = place_b.r_wv_rot.map(|x| x.re);
+        let placement = Placement::at_instant_masked(&jets, [still(3), still(4), still(5)]);
+        let rot: Matrix3<S> = placement.r_wv_rot.map(|x| x.re);
         // The crane in the vessel frame, over q at the instant and along
         // (q + s q̇).
         let q_f: SVector<Fused<S, N>, N> =
@@ -352,8 +351,8 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
             let jv = grad_rows::<S, N>(&bodies.points[k].in_vessel);
             let jw = grad_rows::<S, N>(&bodies.points[k].in_world);
             let jac: SMatrix<S, 3, N> = rot * jv + jw;
-            let pb = place_b.r_wv
-                + place_b.r_wv_rot * path3(&bodies.points[k].in_vessel)
+            let pb = placement.r_wv
+                + placement.r_wv_rot * path3(&bodies.points[k].in_vessel)
                 + path3(&bodies.points[k].in_world);
             let vel = Vector3::new(pb[0].v1, pb[1].v1, pb[2].v1);
             let acc_g = Vector3::new(pb[0].v2, pb[1].v2, pb[2].v2 + S::from(g));
@@ -376,7 +375,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
 
         // The vessel's body angular velocity and acceleration (frame V).
         let (omega_v, alpha_v) = if M::ROTORS > 0 {
-            let rv = &place_b.r_wv_rot;
+            let rv = &placement.r_wv_rot;
             let v0: Matrix3<S> = rv.map(|x| x.re);
             let v1: Matrix3<S> = rv.map(|x| x.v1);
             let v2: Matrix3<S> = rv.map(|x| x.v2);
@@ -445,7 +444,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
             }
         }
         let sway = SWAY.then(|| {
-            let rot_f: Matrix3<Fused<S, N>> = place_b.r_wv_rot.map(Fused::along);
+            let rot_f: Matrix3<Fused<S, N>> = placement.r_wv_rot.map(Fused::along);
             sway_from_bodies::<_, M, N>(&bodies, &rot_f)
         });
         (

@@ -265,6 +265,48 @@ fn leaving_a_limit_faults_the_run_cleanly() {
     assert!(run.rows.iter().all(|v| !v.is_infinite()));
 }
 
+/// Sec. 5.4.3 does not state the frequency of its 60° roll (we take
+/// 1 rad/s, like the heave). No frequency from 0.1 to 1 rad/s reproduces
+/// "luff and swing track in about 5 s": from 0.3 rad/s up the boom spins up
+/// and the run faults; at 0.1 rad/s it runs to the end, but the luff and
+/// the swing are still more than 0.05 rad off after 10 s.
+#[test]
+fn the_printed_60_degree_roll_is_tracked_at_no_frequency_tried() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/5.4.3-mr-smc-lmi-boom-2d.json"
+    );
+    let text = std::fs::read_to_string(path).unwrap();
+    for (w, faults) in [(1.0, true), (0.5, true), (0.3, true), (0.1, false)] {
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let roll = &mut v["sea"]["waves"]["roll"][0];
+        assert_eq!(roll["amplitude"], serde_json::json!(60f64.to_radians()));
+        roll["angular_frequency_rad_s"] = w.into();
+        let s: Scenario = serde_json::from_value(v).unwrap();
+        let run = run_scenario(&s).unwrap();
+        assert_eq!(run.fault.is_some(), faults, "{w} rad/s: {:?}", run.fault);
+        if let Some(f) = &run.fault {
+            assert!(f.reason.contains("limit"), "{w} rad/s: {}", f.reason);
+            continue;
+        }
+        let t = run.column("t_s").unwrap();
+        let late_error = |c: &str| {
+            let (x, r) = (
+                run.column(c).unwrap(),
+                run.column(&format!("{c}_ref")).unwrap(),
+            );
+            (0..t.len())
+                .filter(|&k| t[k] >= 10.0)
+                .map(|k| (x[k] - r[k]).abs())
+                .fold(0.0, f64::max)
+        };
+        for c in ["beta", "theta"] {
+            let e = late_error(c);
+            assert!(e > 0.05, "{w} rad/s: {c} within {e} after 10 s");
+        }
+    }
+}
+
 /// The plant's first RK4 stage reuses the `M`, `h` the 2-SMC computed at
 /// the same state when the controller's nominal model is the plant's
 /// (`controller.nominal` absent). Giving the same model explicitly as the

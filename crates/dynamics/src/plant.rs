@@ -27,7 +27,7 @@
 //! computes every sine and cosine of the angles once.
 
 use nalgebra::{Const, Matrix3, SMatrix, SVector, Vector3, U1};
-use num_dual::{Dual2, Dual64, DualNum, DualVec};
+use num_dual::{Dual64, DualNum, DualVec};
 
 use crate::error::{ParamError, StepError};
 use crate::forces::{CoulombLaw, Friction, WindDrag, WindLoad};
@@ -124,7 +124,7 @@ impl<const N: usize> GroundSwayJets<N> {
 
     /// From the sway evaluated on an `N`-wide jet over `q` (value and
     /// Jacobian) and on a first-order jet along the motion (rate).
-    fn from_jets<T: FirstDerivative>(over_q: &[Jet<f64, N>; 2], along: &[T; 2]) -> Self {
+    fn from_jets(over_q: &[Jet<f64, N>; 2], along: &[Dual64; 2]) -> Self {
         let mut jacobian = SMatrix::<f64, 2, N>::zeros();
         for (r, d) in over_q.iter().enumerate() {
             let e = d.eps.unwrap_generic(Const::<N>, U1);
@@ -134,26 +134,9 @@ impl<const N: usize> GroundSwayJets<N> {
         }
         GroundSwayJets {
             delta: [over_q[0].re, over_q[1].re],
-            rate: [along[0].first(), along[1].first()],
+            rate: [along[0].eps, along[1].eps],
             jacobian,
         }
-    }
-}
-
-/// The first derivative part of a forward-mode number along one direction.
-trait FirstDerivative {
-    fn first(&self) -> f64;
-}
-
-impl FirstDerivative for Dual64 {
-    fn first(&self) -> f64 {
-        self.eps
-    }
-}
-
-impl FirstDerivative for Dual2<f64, f64> {
-    fn first(&self) -> f64 {
-        self.v1
     }
 }
 

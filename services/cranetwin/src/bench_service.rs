@@ -147,14 +147,16 @@ pub struct PhysicsOnly {
     pub twins_at_real_time: f64,
 }
 
+/// The bench scenario's file, with its path in the error.
+fn scenario_text(path: &Path) -> anyhow::Result<String> {
+    std::fs::read_to_string(path).with_context(|| path.display().to_string())
+}
+
 /// Steps fresh copies of `scenario_path`'s run on one thread per core for
 /// about `seconds` of wall time (a run that ends is started again).
 pub fn physics_only(scenario_path: &Path, seconds: f64) -> anyhow::Result<PhysicsOnly> {
-    let scenario: cranetwin_twin::Scenario = serde_json::from_str(
-        &std::fs::read_to_string(scenario_path)
-            .with_context(|| scenario_path.display().to_string())?,
-    )
-    .context("invalid scenario")?;
+    let scenario: cranetwin_twin::Scenario =
+        serde_json::from_str(&scenario_text(scenario_path)?).context("invalid scenario")?;
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let span = Duration::from_secs_f64(seconds);
     let step_s = scenario.step_s;
@@ -354,10 +356,7 @@ pub fn capacity(
     seconds: f64,
     workers: Option<usize>,
 ) -> anyhow::Result<Vec<CapacityPoint>> {
-    let scenario: Value = serde_json::from_str(
-        &std::fs::read_to_string(scenario_path)
-            .with_context(|| scenario_path.display().to_string())?,
-    )?;
+    let scenario: Value = serde_json::from_str(&scenario_text(scenario_path)?)?;
     let control_period_s = scenario["controller"]["period_s"].as_f64().unwrap_or(1e-3);
     let (twin_doc, transfer) = twin_and_transfer(&scenario, seconds)?;
     let mut out = Vec::new();

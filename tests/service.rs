@@ -194,6 +194,7 @@ fn every_model_and_controller_runs_as_a_twin_and_as_a_simulation() {
     let mut models = std::collections::BTreeSet::new();
     let mut laws = std::collections::BTreeSet::new();
     let mut runs = Vec::new();
+    let mut seeds = std::collections::BTreeMap::new();
     for f in &files {
         let s: Value = serde_json::from_str(&std::fs::read_to_string(f).unwrap()).unwrap();
         let name = s["name"].as_str().unwrap().to_string();
@@ -206,6 +207,13 @@ fn every_model_and_controller_runs_as_a_twin_and_as_a_simulation() {
             &json!({"scenario": s, "pace": "fast"}),
         );
         assert_eq!(r.status, 202, "{name}: {}", r.text);
+        // The run keeps its seed: the irregular sea's, else the wind's.
+        let seed = if s["sea"]["kind"] == "irregular" {
+            s["sea"]["sea"]["seed"].as_u64().unwrap_or(0)
+        } else {
+            s["wind"]["seed"].as_u64().unwrap_or(0)
+        };
+        seeds.insert(name.clone(), seed);
         runs.push((
             name.clone(),
             r.json()["run_id"].as_str().unwrap().to_string(),
@@ -271,6 +279,11 @@ fn every_model_and_controller_runs_as_a_twin_and_as_a_simulation() {
     }
     for (name, run, is_simulation) in runs {
         let doc = svc.wait_run(&run, Duration::from_secs(300));
+        assert_eq!(
+            doc["seed"],
+            json!(seeds.get(&name).copied().unwrap_or(0)),
+            "{name}"
+        );
         let expected_fault = FAULTS.iter().any(|f| name.ends_with(f));
         match doc["status"].as_str().unwrap() {
             "finished" => assert!(
@@ -516,6 +529,179 @@ fn bad_input_is_refused_named_and_changes_nothing() {
     assert_eq!(list["total"], 2);
     problem(&svc.get("/api/v1/twins?state=sleeping"), 422, Some("state"));
     problem(&svc.get("/api/v1/twins?limit=0"), 422, Some("limit"));
+}
+
+/// What a fresh pair of eyes found refused too late, too loosely or not
+/// as problem+json: each is refused at once, named, and changes nothing.
+#[test]
+fn values_that_could_never_run_are_refused_when_given() {
+    let (_dir, svc) = start("never");
+    let problem = |r: &common::service::Reply, status: u16, field: Option<&str>| {
+        assert_eq!(r.status, status, "{}", r.text);
+        assert_eq!(r.content_type, "application/problem+json", "{}", r.text);
+        let p = r.json();
+        if let Some(f) = field {
+            assert_eq!(p["field"], f, "{p}");
+        }
+        p
+    };
+    let good = gantry_twin(json!({"kind": "still"}));
+    // A feed key Zenoh cannot subscribe to (an empty chunk), on create and
+    // on update: 422, and the twin keeps its source (a restart would not
+    // have been able to subscribe to it).
+    let bad = gantry_twin(json!({"kind": "zenoh", "key": "a//b"}));
+    problem(&svc.post("/api/v1/twins", &bad), 422, Some("motion.key"));
+    let id = create_twin(&svc, &good);
+    let path = format!("/api/v1/twins/{id}");
+    let before = svc.get(&path).json();
+    problem(
+        &svc.send(
+            "PATCH",
+            &path,
+            &json!({"motion": {"kind": "zenoh", "key": "a//b"}}).to_string(),
+        ),
+        422,
+        Some("motion.key"),
+    );
+    problem(
+        &svc.send(
+            "PATCH",
+            &path,
+            &json!({"motion": {"kind": "zenoh", "key": "vessels/*/motion"}}).to_string(),
+        ),
+        422,
+        Some("motion.key"),
+    );
+    // Both winds at once, as on creation.
+    problem(
+        &svc.send(
+            "PATCH",
+            &path,
+            &json!({"wind": {"mean_speed_m_s": 5.0, "direction_rad": 0.0, "seed": 1},
+                    "wind_velocity_m_s": [{"kind": "constant", "value": 1.0}, {"kind": "constant", "value": 0.0}]})
+            .to_string(),
+        ),
+        422,
+        Some("wind"),
+    );
+    let after = svc.get(&path).json();
+    assert_eq!(after["motion"], before["motion"], "{after}");
+    assert_eq!(after["updated_at"], before["updated_at"], "{after}");
+    // A step no run could take, and default planners no transfer could use.
+    let mut bad = good.clone();
+    bad["step_s"] = json!(1e-300);
+    problem(&svc.post("/api/v1/twins", &bad), 422, Some("step_s"));
+    let mut bad = good.clone();
+    bad["planning"] = json!({"planner": {"kind": "smooth_step", "duration_s": -3.0}});
+    problem(
+        &svc.post("/api/v1/twins", &bad),
+        422,
+        Some("planning.planner.duration_s"),
+    );
+    let mut bad = good.clone();
+    bad["planning"] = json!({"settle_s": 1e9});
+    problem(
+        &svc.post("/api/v1/twins", &bad),
+        422,
+        Some("planning.settle_s"),
+    );
+    // A replayed series is not extrapolated: a transfer that outlasts it
+    // is refused naming the settling time.
+    let replay = create_twin(
+        &svc,
+        &gantry_twin(json!({"kind": "replay", "samples": [
+            [0.0, 0.0, 0.0, 0.0, 0.0], [1.0, 0.1, 0.0, 0.0, 0.0], [2.0, 0.0, 0.0, 0.0, 0.0]]})),
+    );
+    let p = problem(
+        &svc.post(
+            &format!("/api/v1/twins/{replay}/transfers"),
+            &json!({"target": {"y": 1.0}, "planner": {"kind": "smooth_step", "duration_s": 1.0}, "settle_s": 5.0}),
+        ),
+        422,
+        Some("settle_s"),
+    );
+    assert!(p["detail"].as_str().unwrap().contains("replayed"), "{p}");
+    let fits = start_transfer(
+        &svc,
+        &replay,
+        &json!({"target": {"y": 1.0}, "planner": {"kind": "smooth_step", "duration_s": 1.0}, "settle_s": 0.5, "pace": "fast"}),
+    );
+    let done = svc.wait_run(&fits, Duration::from_secs(30));
+    assert_eq!(done["status"], "finished", "{done}");
+    // A raw feed over the body limit, a method a route does not take: 413
+    // and 405 as problem+json (405 with `Allow`).
+    let rest = create_twin(
+        &svc,
+        &gantry_twin(json!({"kind": "rest", "sensor": {"format": "tss1"}})),
+    );
+    let r = svc.send("PUT", &path, "{}");
+    problem(&r, 405, None);
+    let big = vec![b'x'; 9 * 1024 * 1024];
+    problem(
+        &svc.send_bytes("POST", &format!("/api/v1/twins/{rest}/feed/raw"), &big),
+        413,
+        None,
+    );
+    // Nothing of it is left behind.
+    let list = svc.get("/api/v1/twins").json();
+    assert_eq!(list["total"], 3, "{list}");
+}
+
+/// A REST batch is judged sample by sample: a `null` (a value the sensor
+/// lost) makes that sample `malformed`, not the batch a 400. A sample
+/// timed far ahead of the service's clock is refused as `future`: taken,
+/// it would make every true sample after it `out_of_order` and keep a
+/// silent feed from faulting its run.
+#[test]
+fn a_rest_batch_is_judged_per_sample_and_future_samples_are_refused() {
+    let (_dir, svc) = start("per-sample");
+    let id = create_twin(
+        &svc,
+        &gantry_twin(json!({"kind": "rest", "timeout_s": 1.0})),
+    );
+    let feed = format!("/api/v1/twins/{id}/feed");
+    let t = now_s();
+    let r = svc.post(
+        &feed,
+        &json!({"samples": [sample(t, 0.1),
+            {"version": 1, "time_s": t + 0.05, "heave_m": null, "roll_rad": 0.0, "pitch_rad": 0.0},
+            sample(t + 100_000.0, 0.2),
+            sample(t + 0.1, 0.3)]}),
+    );
+    assert_eq!(r.status, 200, "{}", r.text);
+    let res = r.json();
+    assert_eq!(res["accepted"], 2, "{res}");
+    assert_eq!(
+        res["rejected"],
+        json!([{"index": 1, "reason": "malformed"}, {"index": 2, "reason": "future"}]),
+        "{res}"
+    );
+    let doc = svc.get(&format!("/api/v1/twins/{id}")).json();
+    assert_eq!(doc["feed"]["rejected"]["malformed"], 1, "{doc}");
+    assert_eq!(doc["feed"]["rejected"]["future"], 1, "{doc}");
+    assert_eq!(doc["feed"]["newest_time_s"], json!(t + 0.1), "{doc}");
+    let metrics = svc.get("/metrics").text;
+    assert!(
+        metrics.contains("cranetwin_feed_samples_rejected_total{reason=\"future\"} 1"),
+        "{metrics}"
+    );
+    // The feed then goes silent: its realtime transfer faults as stale.
+    let r = svc.post(
+        &feed,
+        &json!({"samples": [sample(now_s().max(t + 0.2), 0.0)]}),
+    );
+    assert_eq!(r.json()["accepted"], 1, "{}", r.text);
+    let run = start_transfer(
+        &svc,
+        &id,
+        &json!({"target": {"y": 1.0}, "planner": {"kind": "smooth_step", "duration_s": 3.0}, "settle_s": 1.0}),
+    );
+    let done = svc.wait_run(&run, Duration::from_secs(20));
+    assert_eq!(done["status"], "faulted", "{done}");
+    assert!(
+        done["fault_reason"].as_str().unwrap().contains("stale"),
+        "{done}"
+    );
 }
 
 fn sample(t: f64, heave: f64) -> Value {
@@ -982,8 +1168,41 @@ fn sigterm_stops_runs_flushes_them_and_exits_cleanly() {
         &twin,
         &json!({"target": {"y": 3.0}, "planner": {"kind": "smooth_step", "duration_s": 30.0}}),
     );
+    // A browser left open on the twin's live stream: the shutdown must
+    // not wait for it (the stream ends), and the run is still `stopped`.
+    let addr = svc.base.trim_start_matches("http://").to_string();
+    let mut stream = TcpStream::connect(&addr).unwrap();
+    write!(stream, "GET /api/v1/twins/{twin}/live HTTP/1.1\r\nHost: {addr}\r\nAccept: text/event-stream\r\n\r\n").unwrap();
+    stream
+        .set_read_timeout(Some(Duration::from_secs(30)))
+        .unwrap();
+    let mut reader = BufReader::new(stream);
+    let mut status = String::new();
+    reader.read_line(&mut status).unwrap();
+    assert!(status.contains("200"), "{status}");
+    let (ended_tx, ended_rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut line = String::new();
+        loop {
+            line.clear();
+            match reader.read_line(&mut line) {
+                Ok(0) | Err(_) => break,
+                Ok(_) => {}
+            }
+        }
+        let _ = ended_tx.send(());
+    });
     std::thread::sleep(Duration::from_millis(1500));
+    let asked = Instant::now();
     assert_eq!(svc.terminate(), 0);
+    assert!(
+        asked.elapsed() < Duration::from_secs(10),
+        "took {:?} to stop",
+        asked.elapsed()
+    );
+    ended_rx
+        .recv_timeout(Duration::from_secs(5))
+        .expect("the SSE stream ends with the service");
     let svc = Service::start(&dir.0, &db, free_port());
     let doc = svc.get(&format!("/api/v1/runs/{run}")).json();
     assert_eq!(doc["status"], "stopped", "{doc}");
@@ -1034,8 +1253,23 @@ fn a_configured_token_guards_every_mutating_request() {
     );
     let r = svc.send_with("POST", "/api/v1/twins", &body, Some(token));
     assert_eq!(r.status, 201, "{}", r.text);
+    // The scheme's name is case-insensitive (RFC 9110); the token is not.
+    let r = svc.send_authorized(
+        "POST",
+        "/api/v1/twins",
+        &body,
+        Some(&format!("bearer {token}")),
+    );
+    assert_eq!(r.status, 201, "{}", r.text);
+    let r = svc.send_authorized(
+        "POST",
+        "/api/v1/twins",
+        &body,
+        Some(&format!("Bearer {}", token.to_uppercase())),
+    );
+    assert_eq!(r.status, 401, "{}", r.text);
     // Reads need no token.
-    assert_eq!(svc.get("/api/v1/twins").json()["total"], 1);
+    assert_eq!(svc.get("/api/v1/twins").json()["total"], 2);
 }
 
 #[test]

@@ -104,10 +104,14 @@ pub enum RejectReason {
     Overlong,
     /// A message that decoded to no heave, roll, pitch or yaw.
     NoMotion,
+    /// Timed more than the feed's timeout ahead of the service's clock:
+    /// accepted, it would make every later true sample `out_of_order` and
+    /// hide a silent feed from the staleness check.
+    Future,
 }
 
 impl RejectReason {
-    pub const ALL: [RejectReason; 15] = [
+    pub const ALL: [RejectReason; 16] = [
         RejectReason::Malformed,
         RejectReason::UnsupportedVersion,
         RejectReason::NotFinite,
@@ -123,6 +127,7 @@ impl RejectReason {
         RejectReason::Resync,
         RejectReason::Overlong,
         RejectReason::NoMotion,
+        RejectReason::Future,
     ];
 
     pub fn as_str(self) -> &'static str {
@@ -142,6 +147,7 @@ impl RejectReason {
             RejectReason::Resync => "resync",
             RejectReason::Overlong => "overlong",
             RejectReason::NoMotion => "no_motion",
+            RejectReason::Future => "future",
         }
     }
 
@@ -255,6 +261,13 @@ impl MotionSample {
     /// lost a value sends `null`, which is malformed here.
     pub fn from_json(bytes: &[u8]) -> Result<MotionSample, RejectReason> {
         let s: MotionSample = serde_json::from_slice(bytes).map_err(|_| RejectReason::Malformed)?;
+        s.check()?;
+        Ok(s)
+    }
+
+    /// [`Self::from_json`] for one sample of an already parsed batch.
+    pub fn from_json_value(v: serde_json::Value) -> Result<MotionSample, RejectReason> {
+        let s: MotionSample = serde_json::from_value(v).map_err(|_| RejectReason::Malformed)?;
         s.check()?;
         Ok(s)
     }

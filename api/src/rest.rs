@@ -561,6 +561,10 @@ pub struct Run {
     /// The scenario the run executes.
     #[schema(value_type = Object)]
     pub scenario: Value,
+    /// The seed of the run's random parts: the irregular sea's, else the
+    /// gusty wind's, else 0 (nothing random). The scenario holds both.
+    #[serde(default)]
+    pub seed: u64,
     pub created_at: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub finished_at: Option<String>,

@@ -190,6 +190,18 @@ impl Service {
 
     /// A request with a JSON body and, optionally, `Authorization: Bearer`.
     pub fn send_with(&self, method: &str, path: &str, body: &str, token: Option<&str>) -> Reply {
+        let authorization = token.map(|t| format!("Bearer {t}"));
+        self.send_authorized(method, path, body, authorization.as_deref())
+    }
+
+    /// A request with a JSON body and, optionally, this `Authorization`.
+    pub fn send_authorized(
+        &self,
+        method: &str,
+        path: &str,
+        body: &str,
+        authorization: Option<&str>,
+    ) -> Reply {
         let url = format!("{}{path}", self.base);
         let mut req = match method {
             "POST" => self.agent.post(url),
@@ -198,8 +210,8 @@ impl Service {
             m => panic!("method {m}"),
         }
         .header("content-type", "application/json");
-        if let Some(t) = token {
-            req = req.header("authorization", format!("Bearer {t}"));
+        if let Some(a) = authorization {
+            req = req.header("authorization", a);
         }
         Self::reply(req.send(body))
     }

@@ -213,6 +213,18 @@ pub fn exogenous<const N: usize>(s: &Scenario) -> Result<Exogenous<N>, BuildErro
             }
             let track = VesselTrack::from_rows(samples)
                 .map_err(|(i, e)| BuildError::new(format!("sea.samples[{i}]"), e.to_string()))?;
+            // After its last row a track is extrapolated: a run longer than
+            // the record would step on motion nobody measured.
+            let end_s = samples[samples.len() - 1][0];
+            if s.duration_s > end_s {
+                return Err(BuildError::new(
+                    "duration_s",
+                    format!(
+                        "the run lasts {} s, past the end of the replayed record at {end_s} s",
+                        s.duration_s
+                    ),
+                ));
+            }
             Box::new(track)
         }
         SeaSpec::Irregular {

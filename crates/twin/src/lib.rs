@@ -16,5 +16,6 @@ pub mod track;
 
 pub use run::{
     run_scenario, stepper, FeedInput, LiveFeed, RunError, RunOutput, StepStatus, TwinStepper,
+    MAX_STEPS,
 };
 pub use scenario::Scenario;

@@ -51,6 +51,19 @@ pub struct Scenario {
     pub surface_band: f64,
 }
 
+impl Scenario {
+    /// The seed that realises the run's random parts, as the store's runs
+    /// keep it: the irregular sea's, else the gusty wind's, else 0 (nothing
+    /// random). A run with both keeps the wind's seed in its scenario.
+    pub fn seed(&self) -> u64 {
+        match (&self.sea, &self.wind) {
+            (SeaSpec::Irregular { sea, .. }, _) => sea.seed,
+            (_, Some(w)) => w.seed,
+            _ => 0,
+        }
+    }
+}
+
 fn default_step() -> f64 {
     1e-3
 }

@@ -8,6 +8,7 @@ use std::path::Path;
 use std::sync::{Arc, Mutex};
 
 use cranetwin_api::bus;
+use cranetwin_api::rest::MotionSource;
 use tokio::sync::mpsc;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::query::Queryable;
@@ -83,11 +84,17 @@ impl Bus {
     /// Declares a twin's queryable and, for a Zenoh feed, its subscriber
     /// (replacing what it had).
     pub fn attach(&self, twin: &Arc<TwinEntry>) -> Result<(), String> {
+        let motion = twin.lock().spec.motion.clone();
+        self.attach_for(twin, &motion)
+    }
+
+    /// Declares the twin's queryable and, for a Zenoh feed, the subscriber
+    /// of `motion` (which the twin may not hold yet: an update subscribes
+    /// before it commits, so that a key the bus refuses changes nothing).
+    /// Replaces what was declared for the twin only when both succeed.
+    pub fn attach_for(&self, twin: &Arc<TwinEntry>, motion: &MotionSource) -> Result<(), String> {
         // The twin's keys, as its document lists them.
-        let keys = {
-            let i = twin.lock();
-            keys(&twin.vessel, &twin.id, &i.spec.motion)
-        };
+        let keys = keys(&twin.vessel, &twin.id, motion);
         let status_key = keys.status;
         let answering = twin.clone();
         // Replies carry the twin's own key, so that a query on a wildcard

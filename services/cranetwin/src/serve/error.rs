@@ -30,6 +30,8 @@ pub enum ApiError {
     #[error("the service is shutting down")]
     Unavailable,
     #[error("{0}")]
+    MethodNotAllowed(String),
+    #[error("{0}")]
     Internal(String),
 }
 
@@ -57,6 +59,7 @@ impl ApiError {
             ApiError::Unauthorized => StatusCode::UNAUTHORIZED,
             ApiError::TooLarge(_) => StatusCode::PAYLOAD_TOO_LARGE,
             ApiError::Unavailable => StatusCode::SERVICE_UNAVAILABLE,
+            ApiError::MethodNotAllowed(_) => StatusCode::METHOD_NOT_ALLOWED,
             ApiError::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
         }
     }
@@ -71,6 +74,7 @@ impl ApiError {
             ApiError::Unauthorized => ("unauthorized", None),
             ApiError::TooLarge(_) => ("too-large", None),
             ApiError::Unavailable => ("unavailable", None),
+            ApiError::MethodNotAllowed(_) => ("method-not-allowed", None),
             ApiError::Internal(_) => ("internal", None),
         };
         Problem {

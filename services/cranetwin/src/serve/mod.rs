@@ -16,6 +16,7 @@ pub mod routes;
 pub mod scheduler;
 pub mod sensor;
 
+use std::future::IntoFuture;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
@@ -43,7 +44,12 @@ pub struct AppState {
     pub bus_handle: BusHandle,
     pub started: Instant,
     pub stopping: AtomicBool,
+    /// Set once the runs are stopped: HTTP drains, SSE streams end.
+    pub shutdown: tokio::sync::watch::Sender<bool>,
 }
+
+/// How long a stopping service waits for HTTP requests in flight.
+const HTTP_DRAIN: std::time::Duration = std::time::Duration::from_secs(5);
 
 fn api_state(s: store::TwinState) -> TwinState {
     match s {
@@ -109,6 +115,7 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
         bus_handle,
         started: Instant::now(),
         stopping: AtomicBool::new(false),
+        shutdown: tokio::sync::watch::channel(false).0,
     });
     let lifecycle = tokio::spawn(lifecycle(state.clone(), ended_rx));
     // The line tests and scripts wait for.
@@ -118,17 +125,35 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
         state.config.workers
     );
     let app = routes::router(state.clone());
-    let shutdown_state = state.clone();
-    axum::serve(listener, app)
-        .with_graceful_shutdown(async move {
-            shutdown_signal().await;
-            shutdown_state.stopping.store(true, Ordering::Release);
-            eprintln!("cranetwin: shutting down");
-        })
-        .await?;
-    // Stop the runs; their last samples and `stopped` go to the writer.
+    let mut http_stop = state.shutdown.subscribe();
+    let server = axum::serve(listener, app).with_graceful_shutdown(async move {
+        let _ = http_stop.wait_for(|stop| *stop).await;
+    });
+    let mut server = std::pin::pin!(server.into_future());
+    let ended_early = tokio::select! {
+        r = &mut server => Some(r),
+        _ = shutdown_signal() => None,
+    };
+    state.stopping.store(true, Ordering::Release);
+    eprintln!("cranetwin: shutting down");
+    // Stop the runs first, whatever HTTP clients hold open (a browser's
+    // SSE stream never ends by itself): their last samples and `stopped`
+    // go to the writer.
     let st = state.clone();
     tokio::task::spawn_blocking(move || st.scheduler.shutdown()).await?;
+    // Then HTTP: the SSE streams end, requests in flight get a few seconds.
+    let _ = state.shutdown.send(true);
+    match ended_early {
+        Some(r) => r?,
+        None => {
+            if tokio::time::timeout(HTTP_DRAIN, &mut server).await.is_err() {
+                eprintln!(
+                    "cranetwin: HTTP connections still open after {} s, closed",
+                    HTTP_DRAIN.as_secs()
+                );
+            }
+        }
+    }
     // The workers are gone, and with them the senders of run endings: the
     // lifecycle task persists the last ones and ends.
     let _ = tokio::time::timeout(std::time::Duration::from_secs(5), lifecycle).await;
@@ -198,7 +223,19 @@ async fn load_twins(store: &Store, registry: &Registry, bus: &Bus) -> anyhow::Re
                 rec.created_at_ms,
                 rec.updated_at_ms,
             ));
-            bus.attach(&entry).map_err(anyhow::Error::msg)?;
+            if let Err(e) = bus.attach(&entry) {
+                // One twin the bus refuses (a feed key stored by an older
+                // version) must not keep the service from starting: it
+                // comes up faulted with the reason, to be mended by PATCH.
+                let reason = format!("feed: cannot subscribe at start-up: {e}");
+                eprintln!("cranetwin: twin {}: {reason}", rec.id);
+                store
+                    .set_twin_state(&rec.id, store::TwinState::Faulted, Some(&reason))
+                    .await?;
+                let mut i = entry.lock();
+                i.state = TwinState::Faulted;
+                i.fault_reason = Some(reason);
+            }
             registry.insert_twin(entry);
         }
         offset += page.len() as u64;

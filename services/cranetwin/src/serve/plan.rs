@@ -9,11 +9,17 @@ use cranetwin_dynamics::model::CoordinateKind;
 use cranetwin_dynamics::spec::AnyPlant;
 use cranetwin_twin::build::{self, BuildError};
 use cranetwin_twin::scenario::{InitialState, ReferenceSpec, Scenario, SeaSpec};
+use cranetwin_twin::MAX_STEPS;
 
 use super::error::ApiError;
 
-/// Longest run the service plans, s (a day at sea).
+/// Longest run the service plans, s (a day at sea), within the engine's
+/// limit of [`MAX_STEPS`] steps.
 pub const MAX_RUN_S: f64 = 86_400.0;
+
+/// Shortest physics step of a twin, s: the thesis steps at 0.5 ms, and a
+/// run at this step still lasts up to 100 s within [`MAX_STEPS`].
+pub const MIN_STEP_S: f64 = 1e-5;
 
 /// Maps a scenario field to the twin document's name for it, so that an
 /// error names what the client sent.
@@ -62,6 +68,25 @@ fn record_every(step_s: f64, record_hz: f64) -> usize {
     ((1.0 / (record_hz * step_s)).round() as usize).max(1)
 }
 
+/// A feed key the bus can subscribe to: a canonical Zenoh key expression
+/// (non-empty chunks, so no `//`, no leading or trailing `/`) naming one
+/// key, so no wildcard (`*`, `$*`) and none of Zenoh's reserved `?` `#`.
+/// Checked here, before anything is stored, so that a twin never holds a
+/// key that a restart could not subscribe to.
+fn feed_key(k: &str) -> Result<(), ApiError> {
+    let refuse = |why: String| Err(ApiError::invalid("motion.key", why));
+    if k.len() > 1024 {
+        return refuse("at most 1024 bytes".into());
+    }
+    if k.contains(['*', '$', '?', '#']) {
+        return refuse("must name one Zenoh key, without wildcards or `?`, `#`".into());
+    }
+    match zenoh::key_expr::keyexpr::new(k) {
+        Ok(_) => Ok(()),
+        Err(e) => refuse(format!("not a Zenoh key expression: {e}")),
+    }
+}
+
 /// Checks what a twin document says beyond its syntax: names, rates, the
 /// model's parameters, the controller's gains against the model, the
 /// motion source. Nothing is created.
@@ -93,6 +118,12 @@ pub fn validate_twin(spec: &TwinCreate, current_q: &[f64]) -> Result<(), ApiErro
             "at most 0.1 s (RK4 on a swinging payload)",
         ));
     }
+    if spec.step_s < MIN_STEP_S {
+        return Err(ApiError::invalid(
+            "step_s",
+            format!("at least {MIN_STEP_S} s (a run takes at most {MAX_STEPS} steps)"),
+        ));
+    }
     if spec.record_hz * spec.step_s > 1.0 || spec.telemetry_hz * spec.step_s > 1.0 {
         return Err(ApiError::invalid(
             "record_hz",
@@ -114,16 +145,7 @@ pub fn validate_twin(spec: &TwinCreate, current_q: &[f64]) -> Result<(), ApiErro
     match &spec.motion {
         MotionSource::Zenoh { key, timeout_s, .. } => {
             if let Some(k) = key {
-                if k.is_empty()
-                    || k.contains(['*', '$', '?', '#'])
-                    || k.starts_with('/')
-                    || k.ends_with('/')
-                {
-                    return Err(ApiError::invalid(
-                        "motion.key",
-                        "must be a Zenoh key without wildcards",
-                    ));
-                }
+                feed_key(k)?;
             }
             feed_timeout(*timeout_s)?;
         }
@@ -139,6 +161,26 @@ pub fn validate_twin(spec: &TwinCreate, current_q: &[f64]) -> Result<(), ApiErro
             "must be a non-negative finite number",
         ));
     }
+    if spec.planning.settle_s > MAX_RUN_S || spec.planning.settle_s / spec.step_s > MAX_STEPS as f64
+    {
+        return Err(ApiError::invalid(
+            "planning.settle_s",
+            format!(
+                "a run of {} s at step_s = {} s is longer than {MAX_RUN_S} s or {MAX_STEPS} steps",
+                spec.planning.settle_s, spec.step_s
+            ),
+        ));
+    }
+    // The default planner, on a unit move: its own limits (positive
+    // durations and bounds) are checked now rather than at every transfer.
+    build::reference(
+        0,
+        &planner_reference(&spec.planning.planner, 0.0, 1.0, None),
+    )
+    .map_err(|e| {
+        let leaf = e.field.rsplit('.').next().unwrap_or("planner");
+        ApiError::invalid(format!("planning.planner.{leaf}"), e.reason)
+    })?;
     // Build a run of one step at rest: this checks the model, the initial
     // state against the model's limits, the controller's gains against the
     // model and the sea.
@@ -214,6 +256,40 @@ fn scenario_from(
         record_every: record_every(spec.step_s, spec.record_hz),
         surface_band: 1e-2,
     })
+}
+
+/// The reference of one coordinate moved from `from` to `to` by the
+/// planner (`rope_end_m`: the rope length the transfer ends at, for
+/// zero-vibration shaping).
+fn planner_reference(
+    planner: &Planner,
+    from: f64,
+    to: f64,
+    rope_end_m: Option<f64>,
+) -> ReferenceSpec {
+    match planner {
+        Planner::SmoothStep { duration_s } => ReferenceSpec::SmoothStep {
+            from,
+            to,
+            duration_s: *duration_s,
+            start_s: 0.0,
+        },
+        Planner::JerkLimited {
+            max_velocity,
+            max_acceleration,
+            max_jerk,
+            zv_shaping,
+        } => ReferenceSpec::JerkLimited {
+            from,
+            to,
+            max_velocity: *max_velocity,
+            max_acceleration: *max_acceleration,
+            max_jerk: *max_jerk,
+            zv_rope_length_m: if *zv_shaping { rope_end_m } else { None },
+            gravity_m_s2: 9.81,
+            start_s: 0.0,
+        },
+    }
 }
 
 /// The scenario of a transfer from where the twin stands.
@@ -296,29 +372,7 @@ pub fn transfer(
                 SwayReference::Zero => ReferenceSpec::Hold { value: 0.0 },
                 SwayReference::VesselRoll => ReferenceSpec::VesselRoll { gain: 1.0 },
             },
-            (Some(&to), _) => match &planner {
-                Planner::SmoothStep { duration_s } => ReferenceSpec::SmoothStep {
-                    from: here,
-                    to,
-                    duration_s: *duration_s,
-                    start_s: 0.0,
-                },
-                Planner::JerkLimited {
-                    max_velocity,
-                    max_acceleration,
-                    max_jerk,
-                    zv_shaping,
-                } => ReferenceSpec::JerkLimited {
-                    from: here,
-                    to,
-                    max_velocity: *max_velocity,
-                    max_acceleration: *max_acceleration,
-                    max_jerk: *max_jerk,
-                    zv_rope_length_m: if *zv_shaping { rope_end } else { None },
-                    gravity_m_s2: 9.81,
-                    start_s: 0.0,
-                },
-            },
+            (Some(&to), _) => planner_reference(&planner, here, to, rope_end),
             (None, _) => ReferenceSpec::Hold { value: here },
         };
         if !matches!(
@@ -339,6 +393,33 @@ pub fn transfer(
         return Err(ApiError::invalid(
             "settle_s",
             format!("the run would last {duration_s} s; it must be in (0, {MAX_RUN_S}] s"),
+        ));
+    }
+    if let MotionSource::Replay { samples } = &spec.motion {
+        let end_s = samples.last().map_or(0.0, |r| r[0]);
+        if duration_s > end_s {
+            return Err(ApiError::invalid(
+                "settle_s",
+                format!(
+                    "the run would last {duration_s} s, past the end of the twin's replayed series at {end_s} s"
+                ),
+            ));
+        }
+    }
+    let steps = duration_s / spec.step_s;
+    if steps > MAX_STEPS as f64 {
+        // The planner's motion alone, or the settling after it.
+        let field = if end_s / spec.step_s > MAX_STEPS as f64 {
+            "planner"
+        } else {
+            "settle_s"
+        };
+        return Err(ApiError::invalid(
+            field,
+            format!(
+                "the run would last {duration_s} s = {steps:.0} steps of the twin's step_s ({} s); at most {MAX_STEPS} steps",
+                spec.step_s
+            ),
         ));
     }
     scenario_from(spec, current_q, reference, duration_s, run_name)

@@ -205,7 +205,13 @@ fn accept(
     i: &mut TwinInner,
     sample: Result<MotionSample, RejectReason>,
 ) -> Result<(), RejectReason> {
+    // A sample timed ahead of this service's clock (not the sender's put
+    // timestamp) by more than the feed's timeout is refused before it
+    // becomes the newest: ahead by less, it can delay the staleness fault
+    // by at most one timeout.
+    let ahead_limit_s = super::bus::unix_now_s() + feed_timeout_s(&i.spec.motion);
     let checked = sample.and_then(|s| match i.feed_newest_s {
+        _ if s.time_s > ahead_limit_s => Err(RejectReason::Future),
         Some(newest) if s.time_s < newest => Err(RejectReason::OutOfOrder),
         Some(newest) if s.time_s == newest => Err(RejectReason::Duplicate),
         _ => Ok(s),
@@ -241,6 +247,15 @@ fn accept(
             FEED_REJECTED[reason_index(reason)].fetch_add(1, Ordering::Relaxed);
             Err(reason)
         }
+    }
+}
+
+/// How long the twin's live feed may stay silent (its `timeout_s`; other
+/// sources take no samples, and get the default).
+fn feed_timeout_s(motion: &MotionSource) -> f64 {
+    match motion {
+        MotionSource::Zenoh { timeout_s, .. } | MotionSource::Rest { timeout_s, .. } => *timeout_s,
+        _ => cranetwin_api::rest::default_feed_timeout(),
     }
 }
 
@@ -299,6 +314,8 @@ pub struct ActiveRun {
     pub duration_s: f64,
     pub columns: Vec<String>,
     pub scenario: serde_json::Value,
+    /// [`cranetwin_twin::Scenario::seed`].
+    pub seed: u64,
     pub created_at_ms: i64,
     pub cancel: AtomicBool,
     pub progress: Mutex<RunProgress>,
@@ -319,9 +336,11 @@ impl ActiveRun {
         duration_s: f64,
         columns: Vec<String>,
         scenario: serde_json::Value,
+        seed: u64,
         created_at_ms: i64,
     ) -> Self {
         Self {
+            seed,
             id,
             twin_id,
             kind,

@@ -27,8 +27,12 @@ pub const WORKER_THREAD_PREFIX: &str = "twin-worker";
 
 /// How often a worker wakes when all its runs are paced.
 const TICK: Duration = Duration::from_millis(2);
-/// Wall time a fast run may take per tick before the others get a turn.
+/// Wall time a fast run may take per tick before the others get a turn,
+/// on a worker without paced runs.
 const FAST_SLICE: Duration = Duration::from_millis(4);
+/// Beside paced runs, the fast runs of a worker share this per tick, so a
+/// paced twin waits for its worker at most about a tick plus this.
+const FAST_BUDGET_BESIDE_PACED: Duration = Duration::from_millis(1);
 /// Recorded rows are handed to the writer at least this often. With the
 /// writer's 250 ms commits, a crash loses at most 0.75 s of samples; each
 /// hand-off is one chunk row in the store, so fewer hand-offs are fewer
@@ -283,57 +287,27 @@ fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
             jobs.push(job);
         }
         let tick = Instant::now();
-        let mut any_fast = false;
-        let mut i = 0;
-        while i < jobs.len() {
-            let job = &mut jobs[i];
-            if job.run.cancel.load(Ordering::Acquire) {
-                let job = jobs.swap_remove(i);
-                finish(job, StoredStatus::Cancelled, None, &sinks);
-                continue;
-            }
-            // A bug that panics inside one run ends that run as faulted; the
-            // worker and the other runs go on.
-            let stepped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                advance(job, &sinks, &mut window)
-            }));
-            let status = match stepped {
-                Ok(s) => s,
-                Err(panic) => {
-                    let what = panic
-                        .downcast_ref::<&str>()
-                        .map(|s| s.to_string())
-                        .or_else(|| panic.downcast_ref::<String>().cloned())
-                        .unwrap_or_default();
-                    let job = jobs.swap_remove(i);
-                    let reason = format!("internal error: the run panicked ({what})");
-                    finish(job, StoredStatus::Faulted, Some(reason), &sinks);
+        // Paced runs first; then the fast ones share a budget, so that fast
+        // simulations, however many, keep a paced twin waiting for its
+        // worker at most `FAST_BUDGET_BESIDE_PACED` longer.
+        let fast = jobs.iter().filter(|j| j.run.pace == Pace::Fast).count();
+        let paced = fast < jobs.len();
+        let fast_slice = if fast == 0 {
+            Duration::ZERO
+        } else if paced {
+            FAST_BUDGET_BESIDE_PACED / fast as u32
+        } else {
+            FAST_SLICE
+        };
+        for pass in [Pace::Realtime, Pace::Fast] {
+            let mut i = 0;
+            while i < jobs.len() {
+                if jobs[i].run.pace != pass {
+                    i += 1;
                     continue;
                 }
-            };
-            if job.run.pace == Pace::Fast {
-                any_fast = true;
-            }
-            match status {
-                StepStatus::Continue => i += 1,
-                StepStatus::Finished => {
-                    let job = jobs.swap_remove(i);
-                    finish(job, StoredStatus::Finished, None, &sinks);
-                }
-                StepStatus::Faulted => {
-                    let job = jobs.swap_remove(i);
-                    let invalid = job.run.invalid_since_usable.load(Ordering::Relaxed);
-                    let reason = job.stepper.fault().map(|f| {
-                        let mut r = format!("t = {:.3} s: {}", f.t_s, f.reason);
-                        if invalid > 0 && f.reason.starts_with("feed: ") {
-                            // Samples came, but the sensor said not to use them.
-                            r.push_str(&format!(
-                                "; the sensor marked the last {invalid} samples invalid"
-                            ));
-                        }
-                        r
-                    });
-                    finish(job, StoredStatus::Faulted, reason, &sinks);
+                if visit(&mut jobs, i, fast_slice, &sinks, &mut window) {
+                    i += 1;
                 }
             }
         }
@@ -345,7 +319,7 @@ fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
             window.publish(&sinks.stats);
             lag_window = Instant::now();
         }
-        if !any_fast {
+        if fast == 0 {
             let spent = tick.elapsed();
             if spent < TICK {
                 std::thread::sleep(TICK - spent);
@@ -354,8 +328,70 @@ fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
     }
 }
 
-/// Steps one run for this tick.
-fn advance(job: &mut Job, sinks: &Sinks, w: &mut WindowStats) -> StepStatus {
+/// One run's turn in a tick: cancelled, stepped, or ended. Returns whether
+/// the run is still at `i` (false: it was removed, and the last run took
+/// its place).
+fn visit(
+    jobs: &mut Vec<Job>,
+    i: usize,
+    fast_slice: Duration,
+    sinks: &Sinks,
+    window: &mut WindowStats,
+) -> bool {
+    let job = &mut jobs[i];
+    if job.run.cancel.load(Ordering::Acquire) {
+        let job = jobs.swap_remove(i);
+        finish(job, StoredStatus::Cancelled, None, sinks);
+        return false;
+    }
+    // A bug that panics inside one run ends that run as faulted; the
+    // worker and the other runs go on.
+    let stepped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        advance(job, sinks, window, fast_slice)
+    }));
+    let status = match stepped {
+        Ok(s) => s,
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            let job = jobs.swap_remove(i);
+            let reason = format!("internal error: the run panicked ({what})");
+            finish(job, StoredStatus::Faulted, Some(reason), sinks);
+            return false;
+        }
+    };
+    match status {
+        StepStatus::Continue => true,
+        StepStatus::Finished => {
+            let job = jobs.swap_remove(i);
+            finish(job, StoredStatus::Finished, None, sinks);
+            false
+        }
+        StepStatus::Faulted => {
+            let job = jobs.swap_remove(i);
+            let invalid = job.run.invalid_since_usable.load(Ordering::Relaxed);
+            let reason = job.stepper.fault().map(|f| {
+                let mut r = format!("t = {:.3} s: {}", f.t_s, f.reason);
+                if invalid > 0 && f.reason.starts_with("feed: ") {
+                    // Samples came, but the sensor said not to use them.
+                    r.push_str(&format!(
+                        "; the sensor marked the last {invalid} samples invalid"
+                    ));
+                }
+                r
+            });
+            finish(job, StoredStatus::Faulted, reason, sinks);
+            false
+        }
+    }
+}
+
+/// Steps one run for this tick: a paced run up to the wall clock, a fast
+/// one for `fast_slice` (at least 8 steps; the clock is read every 8).
+fn advance(job: &mut Job, sinks: &Sinks, w: &mut WindowStats, fast_slice: Duration) -> StepStatus {
     if job.last_flush.elapsed() >= FLUSH_EVERY {
         flush(job, sinks);
     }
@@ -409,14 +445,14 @@ fn advance(job: &mut Job, sinks: &Sinks, w: &mut WindowStats) -> StepStatus {
         None => {
             let slice = Instant::now();
             'slice: loop {
-                for _ in 0..64 {
+                for _ in 0..8 {
                     status = step_once(job, sinks);
                     steps += 1;
                     if status != StepStatus::Continue {
                         break 'slice;
                     }
                 }
-                if slice.elapsed() >= FAST_SLICE {
+                if slice.elapsed() >= fast_slice {
                     break;
                 }
             }

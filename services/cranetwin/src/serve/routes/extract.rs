@@ -31,17 +31,31 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for ApiJson<T> {
                 reason: "the body must be JSON (Content-Type: application/json)".into(),
             });
         }
-        let bytes = Bytes::from_request(req, state).await.map_err(|e| {
-            if e.status() == axum::http::StatusCode::PAYLOAD_TOO_LARGE {
-                ApiError::TooLarge(format!("the body is larger than the limit: {e}"))
-            } else {
-                ApiError::Malformed {
-                    field: None,
-                    reason: e.to_string(),
-                }
-            }
-        })?;
+        let ApiBytes(bytes) = ApiBytes::from_request(req, state).await?;
         parse(&bytes).map(ApiJson)
+    }
+}
+
+/// A body of any type (a raw sensor feed), within the body limit.
+pub struct ApiBytes(pub Bytes);
+
+impl<S: Send + Sync> FromRequest<S> for ApiBytes {
+    type Rejection = ApiError;
+
+    async fn from_request(req: Request, state: &S) -> Result<Self, ApiError> {
+        Bytes::from_request(req, state)
+            .await
+            .map(ApiBytes)
+            .map_err(|e| {
+                if e.status() == axum::http::StatusCode::PAYLOAD_TOO_LARGE {
+                    ApiError::TooLarge(format!("the body is larger than the limit: {e}"))
+                } else {
+                    ApiError::Malformed {
+                        field: None,
+                        reason: e.to_string(),
+                    }
+                }
+            })
     }
 }
 

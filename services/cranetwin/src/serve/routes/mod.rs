@@ -59,6 +59,7 @@ pub fn router(state: AppStateRef) -> Router {
         .route("/readyz", get(system::readyz))
         .route("/metrics", get(system::metrics))
         .fallback(not_found)
+        .layer(middleware::map_response(method_not_allowed))
         .layer(middleware::from_fn_with_state(state.clone(), guard))
         .layer(DefaultBodyLimit::max(limit))
         .with_state(state)
@@ -71,6 +72,21 @@ async fn not_found(req: Request) -> ApiError {
     }
 }
 
+/// axum answers a known route asked with another method by an empty 405;
+/// this gives it the problem+json body of every other error (axum adds the
+/// `Allow` header after this layer).
+async fn method_not_allowed(r: axum::response::Response) -> axum::response::Response {
+    if r.status() != axum::http::StatusCode::METHOD_NOT_ALLOWED
+        || r.headers().contains_key(axum::http::header::CONTENT_TYPE)
+    {
+        return r;
+    }
+    ApiError::MethodNotAllowed(
+        "this route does not take this method; the Allow header lists those it takes".into(),
+    )
+    .into_response()
+}
+
 /// Mutating requests need the bearer token when one is configured (always
 /// beyond loopback); nothing new starts while the service stops.
 async fn guard(State(state): State<AppStateRef>, req: Request, next: Next) -> Response {
@@ -81,7 +97,10 @@ async fn guard(State(state): State<AppStateRef>, req: Request, next: Next) -> Re
                 .headers()
                 .get(header::AUTHORIZATION)
                 .and_then(|v| v.to_str().ok())
-                .and_then(|v| v.strip_prefix("Bearer "));
+                // The scheme is case-insensitive (RFC 9110, 11.1).
+                .and_then(|v| v.split_once(' '))
+                .filter(|(scheme, _)| scheme.eq_ignore_ascii_case("bearer"))
+                .map(|(_, t)| t.trim_start());
             if !given.is_some_and(|g| constant_time_eq(g.as_bytes(), token.as_bytes())) {
                 return ApiError::Unauthorized.into_response();
             }

@@ -53,6 +53,7 @@ pub(crate) fn prepare(
         scenario.duration_s,
         layout.columns.clone(),
         serde_json::to_value(scenario).unwrap_or_default(),
+        scenario.seed(),
         now_ms(),
     ));
     (run, acc)
@@ -95,6 +96,7 @@ fn active_doc(r: &ActiveRun) -> Run {
         columns: r.columns.clone(),
         metrics: None,
         scenario: r.scenario.clone(),
+        seed: r.seed,
         created_at: rfc3339_utc(r.created_at_ms),
         finished_at: None,
         epoch_unix_s: None,
@@ -137,6 +139,7 @@ fn stored_doc(r: &RunRecord) -> Run {
             .as_deref()
             .and_then(|m| serde_json::from_str(m).ok()),
         scenario,
+        seed: r.seed,
         created_at: rfc3339_utc(r.created_at_ms),
         finished_at: r.finished_at_ms.map(rfc3339_utc),
         epoch_unix_s: config.get("epoch_unix_s").and_then(|v| v.as_f64()),
@@ -161,6 +164,7 @@ pub async fn get_one(
 }
 
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct RunListQuery {
     /// Only runs with this status.
@@ -169,6 +173,16 @@ pub struct RunListQuery {
     pub limit: Option<u32>,
     pub offset: Option<u64>,
 }
+
+/// The values of `RunStatus` as the API writes them.
+const RUN_STATUSES: [&str; 6] = [
+    "running",
+    "finished",
+    "faulted",
+    "cancelled",
+    "stopped",
+    "interrupted",
+];
 
 /// The runs of a twin, newest first.
 #[utoipa::path(get, path = "/api/v1/twins/{id}/runs", tag = "runs", params(("id" = String, Path, description = "twin id"), RunListQuery),
@@ -183,10 +197,18 @@ pub async fn list_for_twin(
     }
     let status = match &q.status {
         None => None,
-        Some(s) => Some(
+        // The statuses a run shows through this API (the store also knows
+        // `queued`, which the service does not use).
+        Some(s) if RUN_STATUSES.contains(&s.as_str()) => Some(
             s.parse::<store::RunStatus>()
                 .map_err(|e| ApiError::invalid("status", e))?,
         ),
+        Some(s) => {
+            return Err(ApiError::invalid(
+                "status",
+                format!("'{s}' is not one of {}", RUN_STATUSES.join(", ")),
+            ))
+        }
     };
     let limit = super::page_limit(q.limit)?;
     let offset = q.offset.unwrap_or(0);
@@ -244,6 +266,7 @@ const MAX_VALUES: u64 = 20_000_000;
 const MAX_POINTS: usize = 200_000;
 
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct TrajectoryQuery {
     /// Window start, s of run time.
@@ -370,7 +393,7 @@ pub async fn simulate(
         twin_id: None,
         kind: RunKind::Simulation,
         config_json: serde_json::json!({"scenario": run.scenario, "pace": req.pace}).to_string(),
-        seed: 0,
+        seed: s.seed(),
         columns: run.columns.clone(),
         status: store::RunStatus::Running,
     })?;

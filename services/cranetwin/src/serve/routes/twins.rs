@@ -18,7 +18,7 @@ use cranetwin_api::rest::{
 };
 use cranetwin_twin::LiveFeed;
 use serde::Deserialize;
-use tokio_stream::wrappers::BroadcastStream;
+use tokio_stream::wrappers::{BroadcastStream, WatchStream};
 use tokio_stream::StreamExt;
 use utoipa::IntoParams;
 
@@ -87,6 +87,7 @@ pub async fn create(
 }
 
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct ListQuery {
     /// Only twins on this vessel.
@@ -157,6 +158,13 @@ pub async fn update(
     ApiJson(u): ApiJson<TwinUpdate>,
 ) -> Result<Json<Twin>, ApiError> {
     let twin = twin_or_404(&state, &id)?;
+    if u.wind.is_some() && u.wind_velocity_m_s.is_some() {
+        // As on creation: one of the two replaces the twin's wind.
+        return Err(ApiError::invalid(
+            "wind",
+            "give wind or wind_velocity_m_s, not both",
+        ));
+    }
     let (spec, q) = {
         let i = twin.lock();
         if i.state == TwinState::Running {
@@ -201,10 +209,25 @@ pub async fn update(
         }
         other => other,
     })?;
+    // A new motion source is subscribed before anything changes: a key
+    // the bus refuses leaves the twin, its document and the store as they
+    // were (validation has already refused malformed keys).
     let motion_changed = u.motion.is_some();
+    let old_motion = twin.lock().spec.motion.clone();
+    if motion_changed {
+        state
+            .bus
+            .attach_for(&twin, &spec.motion)
+            .map_err(ApiError::Internal)?;
+    }
     {
         let mut i = twin.lock();
         if i.state == TwinState::Running {
+            drop(i);
+            if motion_changed {
+                // Back to the source the twin keeps.
+                let _ = state.bus.attach_for(&twin, &old_motion);
+            }
             return Err(ApiError::Conflict(format!(
                 "twin {id} started a transfer meanwhile"
             )));
@@ -234,9 +257,6 @@ pub async fn update(
             },
         )
         .await?;
-    if motion_changed {
-        state.bus.attach(&twin).map_err(ApiError::Internal)?;
-    }
     Ok(Json(twin.document()))
 }
 
@@ -374,7 +394,7 @@ pub async fn transfer(
             twin_id: Some(id.clone()),
             kind: RunKind::Transfer,
             config_json: config,
-            seed: 0,
+            seed: scenario.seed(),
             columns: run.columns.clone(),
             status: store::RunStatus::Running,
         })
@@ -420,15 +440,25 @@ pub async fn transfer(
     Ok(super::runs::accepted(run_id))
 }
 
+/// [`FeedBatch`] as it arrives: each sample is read on its own, so that
+/// one malformed sample (a `null` where a sensor lost a value) is refused
+/// and counted like any other, not the batch around it.
+#[derive(Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FeedBatchIn {
+    samples: Vec<serde_json::Value>,
+}
+
 /// Push live motion samples (format v1) to a twin whose motion source is
-/// `rest`. Each sample is accepted or refused with its reason.
+/// `rest`. Each sample is accepted or refused with its reason (a sample
+/// that is not a v1 sample is `malformed`).
 #[utoipa::path(post, path = "/api/v1/twins/{id}/feed", tag = "twins", request_body = FeedBatch,
     params(("id" = String, Path, description = "twin id")),
     responses((status = 200, body = FeedResult), (status = 404, body = Problem), (status = 409, body = Problem)))]
 pub async fn feed(
     State(state): State<AppStateRef>,
     Path(id): Path<String>,
-    ApiJson(batch): ApiJson<FeedBatch>,
+    ApiJson(batch): ApiJson<FeedBatchIn>,
 ) -> Result<Json<FeedResult>, ApiError> {
     let twin = twin_or_404(&state, &id)?;
     if !matches!(twin.lock().spec.motion, MotionSource::Rest { .. }) {
@@ -446,8 +476,8 @@ pub async fn feed(
         accepted: 0,
         rejected: Vec::new(),
     };
-    for (index, s) in batch.samples.into_iter().enumerate() {
-        match twin.accept_sample(s.check().map(|_| s)) {
+    for (index, v) in batch.samples.into_iter().enumerate() {
+        match twin.accept_sample(cranetwin_api::feed::MotionSample::from_json_value(v)) {
             Ok(()) => result.accepted += 1,
             Err(reason) => result.rejected.push(FeedRejection {
                 index,
@@ -460,6 +490,7 @@ pub async fn feed(
 
 /// The query of `POST /api/v1/twins/{id}/feed/raw`.
 #[derive(Debug, serde::Deserialize, utoipa::IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct RawFeedQuery {
     /// The sensor's output rate, Hz: a body of several samples without
@@ -483,7 +514,7 @@ pub async fn feed_raw(
     State(state): State<AppStateRef>,
     Path(id): Path<String>,
     ApiQuery(q): ApiQuery<RawFeedQuery>,
-    body: axum::body::Bytes,
+    super::extract::ApiBytes(body): super::extract::ApiBytes,
 ) -> Result<Json<FeedResult>, ApiError> {
     let spacing_s = match q.rate_hz {
         Some(r) if r.is_finite() && r > 0.0 && r <= 10_000.0 => Some(1.0 / r),
@@ -542,8 +573,14 @@ pub async fn live(
     let twin = twin_or_404(&state, &id)?;
     let rx = twin.live.subscribe();
     // A slow client skips messages (Lagged) instead of holding the twin.
-    let stream = BroadcastStream::new(rx)
+    let events = BroadcastStream::new(rx)
         .filter_map(|m| m.ok())
-        .map(|m| Ok::<_, Infallible>(Event::default().event(m.event).data(m.json.as_ref())));
+        .map(|m| Some(Event::default().event(m.event).data(m.json.as_ref())));
+    // The stream ends when the service stops, so that a browser left open
+    // does not hold the shutdown.
+    let stop = WatchStream::new(state.shutdown.subscribe())
+        .filter(|stopping| *stopping)
+        .map(|_| None);
+    let stream = events.merge(stop).map_while(|e| e).map(Ok::<_, Infallible>);
     Ok(Sse::new(stream).keep_alive(KeepAlive::default()))
 }

@@ -587,6 +587,22 @@ fn values_that_could_never_run_are_refused_when_given() {
     let after = svc.get(&path).json();
     assert_eq!(after["motion"], before["motion"], "{after}");
     assert_eq!(after["updated_at"], before["updated_at"], "{after}");
+    // Seas no vessel moves in: a roll of 100 rad, a heave of 1e300 m.
+    let bad = gantry_twin(
+        json!({"kind": "regular", "waves": {"roll": [{"amplitude": 100.0, "angular_frequency_rad_s": 1.0}]}}),
+    );
+    problem(
+        &svc.post("/api/v1/twins", &bad),
+        422,
+        Some("motion.waves.roll[0].amplitude"),
+    );
+    let bad = gantry_twin(json!({"kind": "replay", "samples": [
+        [0.0, 1e300, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0, 0.0]]}));
+    problem(
+        &svc.post("/api/v1/twins", &bad),
+        422,
+        Some("motion.samples[0]"),
+    );
     // A step no run could take, and default planners no transfer could use.
     let mut bad = good.clone();
     bad["step_s"] = json!(1e-300);

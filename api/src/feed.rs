@@ -104,6 +104,10 @@ pub enum RejectReason {
     Overlong,
     /// A message that decoded to no heave, roll, pitch or yaw.
     NoMotion,
+    /// A pose no vessel takes: `|roll|` or `|pitch|` beyond a right angle,
+    /// `|heave|` beyond 50 m (`cranetwin_dynamics::vessel` bounds): a
+    /// sensor fault, not motion.
+    OutOfRange,
     /// Timed more than the feed's timeout ahead of the service's clock:
     /// accepted, it would make every later true sample `out_of_order` and
     /// hide a silent feed from the staleness check.
@@ -111,7 +115,7 @@ pub enum RejectReason {
 }
 
 impl RejectReason {
-    pub const ALL: [RejectReason; 16] = [
+    pub const ALL: [RejectReason; 17] = [
         RejectReason::Malformed,
         RejectReason::UnsupportedVersion,
         RejectReason::NotFinite,
@@ -127,6 +131,7 @@ impl RejectReason {
         RejectReason::Resync,
         RejectReason::Overlong,
         RejectReason::NoMotion,
+        RejectReason::OutOfRange,
         RejectReason::Future,
     ];
 
@@ -147,6 +152,7 @@ impl RejectReason {
             RejectReason::Resync => "resync",
             RejectReason::Overlong => "overlong",
             RejectReason::NoMotion => "no_motion",
+            RejectReason::OutOfRange => "out_of_range",
             RejectReason::Future => "future",
         }
     }
@@ -191,6 +197,13 @@ impl MotionSample {
         }
         if values.iter().any(|v| !v.is_finite()) {
             return Err(RejectReason::NotFinite);
+        }
+        use cranetwin_dynamics::vessel::{MAX_EXCURSION_M, MAX_TILT_RAD};
+        if self.roll_rad.abs() > MAX_TILT_RAD
+            || self.pitch_rad.abs() > MAX_TILT_RAD
+            || self.heave_m.abs() > MAX_EXCURSION_M
+        {
+            return Err(RejectReason::OutOfRange);
         }
         if self.status == SampleStatus::Invalid {
             return Err(RejectReason::Invalid);
@@ -315,6 +328,20 @@ mod tests {
             ..s
         };
         assert_eq!(bad.check(), Err(RejectReason::Invalid));
+        // A capsized or flying vessel is a sensor fault; the thesis's 60°
+        // roll is motion.
+        let capsized = MotionSample {
+            roll_rad: -1.6,
+            ..s
+        };
+        assert_eq!(capsized.check(), Err(RejectReason::OutOfRange));
+        let flying = MotionSample { heave_m: 60.0, ..s };
+        assert_eq!(flying.check(), Err(RejectReason::OutOfRange));
+        let rolled = MotionSample {
+            roll_rad: 60f64.to_radians(),
+            ..s
+        };
+        assert_eq!(rolled.check(), Ok(()));
     }
 
     #[test]

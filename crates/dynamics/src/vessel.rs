@@ -252,7 +252,79 @@ pub struct RegularWaves {
     pub yaw: Vec<Sinusoid>,
 }
 
+/// Largest roll or pitch a vessel's motion may reach, rad: at a right
+/// angle it has capsized (the thesis's harshest case rolls 60°).
+pub const MAX_TILT_RAD: f64 = std::f64::consts::FRAC_PI_2;
+/// Largest surge, sway or heave excursion, m (extreme seas heave a vessel
+/// by about ±15 m).
+pub const MAX_EXCURSION_M: f64 = 50.0;
+/// Finest wave an RK4 step of `h` may carry: `ω h ≤` this (ten steps per
+/// radian of phase).
+pub const MAX_PHASE_PER_STEP_RAD: f64 = 0.1;
+
+/// The bound of a degree of freedom's excursion (surge, sway, heave, roll,
+/// pitch, yaw) and its unit.
+pub fn excursion_bound(dof: usize) -> (f64, &'static str) {
+    match dof {
+        0..=2 => (MAX_EXCURSION_M, "m"),
+        3 | 4 => (MAX_TILT_RAD, "rad"),
+        _ => (std::f64::consts::PI, "rad"),
+    }
+}
+
+/// The names of the six degrees of freedom, in [`VesselPose`] order.
+pub const DOF_NAMES: [&str; 6] = ["surge", "sway", "heave", "roll", "pitch", "yaw"];
+
 impl RegularWaves {
+    /// Refuses a sea no vessel moves in, or a step too coarse for it: with
+    /// the field (`heave[0].angular_frequency_rad_s`) and the reason.
+    /// Amplitudes may be negative (the thesis writes `−2 sin t`); the sum
+    /// of a coordinate's `|a|` bounds its excursion.
+    pub fn validate(&self, step_s: f64) -> Result<(), (String, String)> {
+        for (dof, (name, channel)) in DOF_NAMES.iter().zip(self.channels()).enumerate() {
+            let mut reach = 0.0;
+            for (i, w) in channel.iter().enumerate() {
+                let field = |f: &str| format!("{name}[{i}].{f}");
+                for (f, v) in [
+                    ("amplitude", w.amplitude),
+                    ("angular_frequency_rad_s", w.angular_frequency_rad_s),
+                    ("phase_rad", w.phase_rad),
+                ] {
+                    if !v.is_finite() {
+                        return Err((field(f), format!("must be finite, got {v}")));
+                    }
+                }
+                let omega = w.angular_frequency_rad_s;
+                if omega < 0.0 {
+                    return Err((
+                        field("angular_frequency_rad_s"),
+                        "must not be negative (a phase of π turns the sine)".into(),
+                    ));
+                }
+                if omega * step_s > MAX_PHASE_PER_STEP_RAD {
+                    return Err((
+                        field("angular_frequency_rad_s"),
+                        format!(
+                            "{omega} rad/s is not resolved by a step of {step_s} s (at most {} rad/s)",
+                            MAX_PHASE_PER_STEP_RAD / step_s
+                        ),
+                    ));
+                }
+                reach += w.amplitude.abs();
+            }
+            let (bound, unit) = excursion_bound(dof);
+            if reach > bound {
+                return Err((
+                    format!("{name}[0].amplitude"),
+                    format!(
+                        "the {name} amplitudes add up to {reach} {unit}; no vessel moves more than {bound} {unit}"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     fn channels(&self) -> [&[Sinusoid]; 6] {
         [
             &self.surge,
@@ -321,5 +393,57 @@ mod tests {
         assert!(((xp - xm) / (2.0 * h) - v0).abs() < 1e-8);
         assert!(((vp - vm) / (2.0 * h) - a0).abs() < 1e-8);
         assert!((x0 - 0.7 * (1.3f64 * 2.0 + 0.4).sin()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_sea_no_vessel_moves_in_is_refused_with_its_field() {
+        let ok = |w: RegularWaves| w.validate(1e-3);
+        let field = |w: RegularWaves| w.validate(1e-3).unwrap_err().0;
+        // The thesis's harshest seas: 60° of roll, heave written `−2 sin t`.
+        assert_eq!(
+            ok(RegularWaves {
+                roll: vec![Sinusoid::new(60f64.to_radians(), 1.0, 0.0)],
+                heave: vec![Sinusoid::new(-2.0, 1.0, 0.0)],
+                ..Default::default()
+            }),
+            Ok(())
+        );
+        // Roll beyond a right angle, summed over the sinusoids.
+        let half = Sinusoid::new(0.8, 1.0, 0.0);
+        assert_eq!(
+            field(RegularWaves {
+                roll: vec![half, half],
+                ..Default::default()
+            }),
+            "roll[0].amplitude"
+        );
+        assert_eq!(
+            field(RegularWaves {
+                heave: vec![Sinusoid::new(0.1, 1.0, 0.0), Sinusoid::new(1e300, 1.0, 0.0)],
+                ..Default::default()
+            }),
+            "heave[0].amplitude"
+        );
+        assert_eq!(
+            field(RegularWaves {
+                pitch: vec![Sinusoid::new(0.01, -1e12, 0.0)],
+                ..Default::default()
+            }),
+            "pitch[0].angular_frequency_rad_s"
+        );
+        // 200 rad/s is 0.2 rad a step of 1 ms: not resolved; at 0.1 ms it is.
+        let fast = RegularWaves {
+            heave: vec![Sinusoid::new(0.01, 200.0, 0.0)],
+            ..Default::default()
+        };
+        assert_eq!(field(fast.clone()), "heave[0].angular_frequency_rad_s");
+        assert_eq!(fast.validate(1e-4), Ok(()));
+        assert_eq!(
+            field(RegularWaves {
+                surge: vec![Sinusoid::new(0.5, 1.0, f64::NAN)],
+                ..Default::default()
+            }),
+            "surge[0].phase_rad"
+        );
     }
 }

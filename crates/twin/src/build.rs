@@ -23,7 +23,7 @@ use cranetwin_control::super_twisting::{
 };
 use cranetwin_dynamics::signal::{Exogenous, Signal};
 use cranetwin_dynamics::spec::AnyPlant;
-use cranetwin_dynamics::vessel::StillVessel;
+use cranetwin_dynamics::vessel::{excursion_bound, StillVessel, DOF_NAMES};
 use cranetwin_dynamics::{CraneModel, Friction, Plant};
 use nalgebra::{DMatrix, DVector, SVector};
 use thiserror::Error;
@@ -203,13 +203,35 @@ pub fn reference(i: usize, spec: &ReferenceSpec) -> Result<BoxedProfile, BuildEr
 pub fn exogenous<const N: usize>(s: &Scenario) -> Result<Exogenous<N>, BuildError> {
     let vessel: Box<dyn cranetwin_dynamics::VesselMotion + Send + Sync> = match &s.sea {
         SeaSpec::Still => Box::new(StillVessel),
-        SeaSpec::Regular { waves } => Box::new(waves.clone()),
+        SeaSpec::Regular { waves } => {
+            waves
+                .validate(s.step_s)
+                .map_err(|(field, reason)| BuildError::new(format!("sea.waves.{field}"), reason))?;
+            Box::new(waves.clone())
+        }
         SeaSpec::Replay { samples } => {
             if samples.len() < 2 {
                 return Err(BuildError::new(
                     "sea.samples",
                     "a replay needs at least two samples",
                 ));
+            }
+            for (i, r) in samples.iter().enumerate() {
+                // [t, heave, roll, pitch, yaw] against the pose's bounds
+                // (yaw, a heading, may be unwrapped past ±π).
+                for (k, dof) in [2, 3, 4].into_iter().enumerate() {
+                    let (bound, unit) = excursion_bound(dof);
+                    if r[k + 1].abs() > bound {
+                        return Err(BuildError::new(
+                            format!("sea.samples[{i}]"),
+                            format!(
+                                "{} = {} {unit}; no vessel moves more than {bound} {unit}",
+                                DOF_NAMES[dof],
+                                r[k + 1]
+                            ),
+                        ));
+                    }
+                }
             }
             let track = VesselTrack::from_rows(samples)
                 .map_err(|(i, e)| BuildError::new(format!("sea.samples[{i}]"), e.to_string()))?;

@@ -608,6 +608,9 @@ fn values_that_could_never_run_are_refused_when_given() {
     bad["step_s"] = json!(1e-300);
     problem(&svc.post("/api/v1/twins", &bad), 422, Some("step_s"));
     let mut bad = good.clone();
+    bad["record_hz"] = json!(1e-9);
+    problem(&svc.post("/api/v1/twins", &bad), 422, Some("record_hz"));
+    let mut bad = good.clone();
     bad["planning"] = json!({"planner": {"kind": "smooth_step", "duration_s": -3.0}});
     problem(
         &svc.post("/api/v1/twins", &bad),

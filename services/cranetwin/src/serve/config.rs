@@ -79,9 +79,7 @@ impl ServeConfig {
             .or_else(|| env("CRANETWIN_LISTEN"))
             .or(file.listen)
             .unwrap_or_else(|| DEFAULT_LISTEN.to_string());
-        let listen: SocketAddr = listen
-            .parse()
-            .map_err(|e| format!("listen address {listen:?}: {e}"))?;
+        let listen = listen_address(&listen)?;
         let db = args
             .db
             .clone()
@@ -132,6 +130,26 @@ fn read_file(p: &Path) -> Result<FileConfig, String> {
     toml::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))
 }
 
+/// `IP:port`, or `host:port` resolved (`localhost:8080`): the first IPv4
+/// address the name has, else the first address, so that `localhost`
+/// listens where the Zenoh defaults do.
+fn listen_address(text: &str) -> Result<SocketAddr, String> {
+    if let Ok(a) = text.parse::<SocketAddr>() {
+        return Ok(a);
+    }
+    use std::net::ToSocketAddrs;
+    let found: Vec<SocketAddr> = text
+        .to_socket_addrs()
+        .map_err(|e| format!("listen address {text:?}: {e}"))?
+        .collect();
+    found
+        .iter()
+        .find(|a| a.is_ipv4())
+        .or(found.first())
+        .copied()
+        .ok_or_else(|| format!("listen address {text:?}: the name has no address"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -172,5 +190,16 @@ mod tests {
         .unwrap();
         assert_eq!(c.listen.port(), 9);
         assert_eq!(c.workers, 3);
+    }
+
+    #[test]
+    fn a_host_name_listens_on_its_address() {
+        let a = listen_address("localhost:9").unwrap();
+        assert!(a.ip().is_loopback() && a.port() == 9, "{a}");
+        assert_eq!(
+            listen_address("127.0.0.1:8").unwrap().to_string(),
+            "127.0.0.1:8"
+        );
+        assert!(listen_address("localhost").is_err());
     }
 }

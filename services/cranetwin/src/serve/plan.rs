@@ -17,6 +17,9 @@ use super::error::ApiError;
 /// limit of [`MAX_STEPS`] steps.
 pub const MAX_RUN_S: f64 = 86_400.0;
 
+/// Slowest storage or telemetry rate, Hz.
+pub const MIN_RATE_HZ: f64 = 0.01;
+
 /// Shortest physics step of a twin, s: the thesis steps at 0.5 ms, and a
 /// run at this step still lasts up to 100 s within [`MAX_STEPS`].
 pub const MIN_STEP_S: f64 = 1e-5;
@@ -129,6 +132,17 @@ pub fn validate_twin(spec: &TwinCreate, current_q: &[f64]) -> Result<(), ApiErro
             "record_hz",
             "faster than the physics step",
         ));
+    }
+    for (field, v) in [
+        ("record_hz", spec.record_hz),
+        ("telemetry_hz", spec.telemetry_hz),
+    ] {
+        if v < MIN_RATE_HZ {
+            return Err(ApiError::invalid(
+                field,
+                format!("at least {MIN_RATE_HZ} Hz (one sample in 100 s), got {v}"),
+            ));
+        }
     }
     if spec.record_hz > 1000.0 || spec.telemetry_hz > 100.0 {
         return Err(ApiError::invalid(

@@ -55,6 +55,9 @@ pub struct TwinInner {
     pub sensor: SensorPipeline,
     /// Scratch for decoded messages (kept to avoid an allocation each).
     decoded: Vec<Result<MotionSample, RejectReason>>,
+    /// Set by a DELETE while it removes the twin from the store: no
+    /// transfer starts on it meanwhile.
+    pub deleting: bool,
 }
 
 /// One twin.
@@ -109,6 +112,7 @@ impl TwinEntry {
                 recent: VecDeque::with_capacity(RECENT_SAMPLES),
                 sensor,
                 decoded: Vec::new(),
+                deleting: false,
             }),
             live,
             latest: [const { AtomicU64::new(NO_SAMPLE) }; 3],

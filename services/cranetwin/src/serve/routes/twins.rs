@@ -268,12 +268,25 @@ pub async fn delete(
     Path(id): Path<String>,
 ) -> Result<StatusCode, ApiError> {
     let twin = twin_or_404(&state, &id)?;
-    if twin.lock().state == TwinState::Running {
-        return Err(ApiError::Conflict(format!(
-            "twin {id} is running a transfer; cancel it first"
-        )));
+    {
+        // Checked and marked under one lock: a transfer that comes while
+        // the store deletes finds the twin going (the lock is not held
+        // across the await).
+        let mut i = twin.lock();
+        if i.state == TwinState::Running {
+            return Err(ApiError::Conflict(format!(
+                "twin {id} is running a transfer; cancel it first"
+            )));
+        }
+        if i.deleting {
+            return Err(ApiError::Conflict(format!("twin {id} is being deleted")));
+        }
+        i.deleting = true;
     }
-    state.store.delete_twin(&id).await?;
+    if let Err(e) = state.store.delete_twin(&id).await {
+        twin.lock().deleting = false;
+        return Err(e.into());
+    }
     state.registry.remove_twin(&id);
     state.bus.detach(&id);
     Ok(StatusCode::NO_CONTENT)
@@ -308,6 +321,9 @@ pub async fn transfer(
         None => None,
     };
     let mut i = twin.lock();
+    if i.deleting {
+        return Err(ApiError::not_found("twin", &id));
+    }
     match i.state {
         TwinState::Running => {
             return Err(ApiError::Conflict(format!(

@@ -554,36 +554,28 @@ fn values_that_could_never_run_are_refused_when_given() {
     let id = create_twin(&svc, &good);
     let path = format!("/api/v1/twins/{id}");
     let before = svc.get(&path).json();
-    problem(
-        &svc.send(
-            "PATCH",
-            &path,
-            &json!({"motion": {"kind": "zenoh", "key": "a//b"}}).to_string(),
+    // And both winds at once, as on creation.
+    for (body, field) in [
+        (
+            json!({"motion": {"kind": "zenoh", "key": "a//b"}}),
+            "motion.key",
         ),
-        422,
-        Some("motion.key"),
-    );
-    problem(
-        &svc.send(
-            "PATCH",
-            &path,
-            &json!({"motion": {"kind": "zenoh", "key": "vessels/*/motion"}}).to_string(),
+        (
+            json!({"motion": {"kind": "zenoh", "key": "vessels/*/motion"}}),
+            "motion.key",
         ),
-        422,
-        Some("motion.key"),
-    );
-    // Both winds at once, as on creation.
-    problem(
-        &svc.send(
-            "PATCH",
-            &path,
-            &json!({"wind": {"mean_speed_m_s": 5.0, "direction_rad": 0.0, "seed": 1},
-                    "wind_velocity_m_s": [{"kind": "constant", "value": 1.0}, {"kind": "constant", "value": 0.0}]})
-            .to_string(),
+        (
+            json!({"wind": {"mean_speed_m_s": 5.0, "direction_rad": 0.0, "seed": 1},
+                   "wind_velocity_m_s": [{"kind": "constant", "value": 1.0}, {"kind": "constant", "value": 0.0}]}),
+            "wind",
         ),
-        422,
-        Some("wind"),
-    );
+    ] {
+        problem(
+            &svc.send("PATCH", &path, &body.to_string()),
+            422,
+            Some(field),
+        );
+    }
     let after = svc.get(&path).json();
     assert_eq!(after["motion"], before["motion"], "{after}");
     assert_eq!(after["updated_at"], before["updated_at"], "{after}");

@@ -33,4 +33,7 @@ WORKDIR /data
 # The store (cranetwin.db and its WAL) lives here; compose mounts a volume.
 VOLUME /data
 EXPOSE 8080
+# Beyond loopback the service refuses to start without a bearer token:
+# give CRANETWIN_TOKEN, and a Zenoh configuration (ZENOH_CONFIG) that
+# listens where the network can reach it; docker-compose.yml does both.
 CMD ["cranetwin", "serve", "--listen", "0.0.0.0:8080", "--db", "/data/cranetwin.db"]

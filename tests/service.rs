@@ -603,6 +603,18 @@ fn values_that_could_never_run_are_refused_when_given() {
     bad["record_hz"] = json!(1e-9);
     problem(&svc.post("/api/v1/twins", &bad), 422, Some("record_hz"));
     let mut bad = good.clone();
+    bad["telemetry_hz"] = json!(2000.0);
+    problem(&svc.post("/api/v1/twins", &bad), 422, Some("telemetry_hz"));
+    for period in [1e300, 1e-300] {
+        let mut bad = good.clone();
+        bad["controller"]["period_s"] = json!(period);
+        problem(
+            &svc.post("/api/v1/twins", &bad),
+            422,
+            Some("controller.period_s"),
+        );
+    }
+    let mut bad = good.clone();
     bad["planning"] = json!({"planner": {"kind": "smooth_step", "duration_s": -3.0}});
     problem(
         &svc.post("/api/v1/twins", &bad),
@@ -1146,7 +1158,7 @@ fn a_killed_service_marks_its_run_interrupted_and_keeps_its_samples() {
     let doc = svc.get(&format!("/api/v1/runs/{run}")).json();
     assert_eq!(doc["status"], "interrupted", "{doc}");
     assert!(
-        log.contains(&run) || doc["status"] == "interrupted",
+        log.contains(&run) && log.contains("interrupted by the last shutdown"),
         "{log}"
     );
     let t = svc
@@ -1162,10 +1174,29 @@ fn a_killed_service_marks_its_run_interrupted_and_keeps_its_samples() {
     );
     let twin_doc = svc.get(&format!("/api/v1/twins/{twin}")).json();
     assert_eq!(twin_doc["state"], "idle", "{twin_doc}");
+    // The twin stands where the run last stored it (swing at rest), not
+    // where the run started: the next transfer is planned from there.
+    let last_y = t["rows"].as_array().unwrap().last().unwrap()[1].clone();
+    assert!(last_y.as_f64().unwrap() > 0.0, "{last_y}");
+    assert_eq!(twin_doc["current_q"][0], last_y, "{twin_doc}");
+    assert_eq!(twin_doc["current_q"][2], json!(0.0), "{twin_doc}");
+    assert!(log.contains("stands where its interrupted run"), "{log}");
     let interrupted = svc
         .get(&format!("/api/v1/twins/{twin}/runs?status=interrupted"))
         .json();
     assert_eq!(interrupted["total"], 1);
+    // A run answered 202 survives a kill right after the answer: its row
+    // was committed before it.
+    let quick = start_transfer(
+        &svc,
+        &twin,
+        &json!({"target": {"y": 1.0}, "planner": {"kind": "smooth_step", "duration_s": 30.0}}),
+    );
+    svc.kill();
+    let svc = Service::start(&dir.0, &db, free_port());
+    let doc = svc.get(&format!("/api/v1/runs/{quick}"));
+    assert_eq!(doc.status, 200, "{}", doc.text);
+    assert_eq!(doc.json()["status"], "interrupted", "{}", doc.text);
 }
 
 #[test]

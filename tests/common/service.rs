@@ -46,6 +46,7 @@ pub struct Service {
     pub zenoh_endpoint: String,
     pub db: PathBuf,
     pub log: mpsc::Receiver<String>,
+    startup_log: Vec<String>,
     agent: ureq::Agent,
 }
 
@@ -118,6 +119,7 @@ impl Service {
             .expect("start cranetwin serve");
         let rx = line_channel(child.stderr.take().unwrap());
         let deadline = Instant::now() + Duration::from_secs(30);
+        let mut startup_log = Vec::new();
         let base = loop {
             let left = deadline.saturating_duration_since(Instant::now());
             match rx.recv_timeout(left) {
@@ -125,6 +127,7 @@ impl Service {
                     if let Some(rest) = line.strip_prefix("cranetwin: listening on ") {
                         break rest.split_whitespace().next().unwrap().to_string();
                     }
+                    startup_log.push(line);
                 }
                 Err(_) => {
                     let _ = child.kill();
@@ -142,6 +145,7 @@ impl Service {
             zenoh_endpoint: format!("tcp/127.0.0.1:{zenoh_port}"),
             db: db.to_path_buf(),
             log: rx,
+            startup_log,
             agent,
         }
     }
@@ -272,8 +276,15 @@ impl Service {
     }
 
     /// Log lines so far.
+    /// What the service wrote to stderr before it listened (start-up:
+    /// interrupted runs, twins it could not restore), then what it wrote
+    /// since the last call.
     pub fn log_lines(&self) -> Vec<String> {
-        self.log.try_iter().collect()
+        self.startup_log
+            .iter()
+            .cloned()
+            .chain(self.log.try_iter())
+            .collect()
     }
 }
 

@@ -31,6 +31,9 @@ pub enum RunError {
 /// 1 ms.
 pub const MAX_STEPS: usize = 10_000_000;
 
+/// Longest control period, s.
+pub const MAX_CONTROL_PERIOD_S: f64 = 1.0;
+
 /// Why a run stopped early.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Fault {
@@ -408,6 +411,20 @@ where
             refs.get(i)
                 .map_or(state.q[i], |p| p.at(reference_end_s).position)
         });
+        let period = s.controller.period_s;
+        if period.is_finite() && (period < s.step_s * (1.0 - 1e-9) || period > MAX_CONTROL_PERIOD_S)
+        {
+            // Shorter than the step it cannot sample; longer, the crane is
+            // left open loop for most of a swing.
+            return Err(BuildError::new(
+                "controller.period_s",
+                format!(
+                    "must be between the step ({} s) and {MAX_CONTROL_PERIOD_S} s, got {period}",
+                    s.step_s
+                ),
+            )
+            .into());
+        }
         let ctl = build::controller(&s.controller, &plant, &state.q, &target_q)?;
 
         let coordinates: Vec<String> = M::COORDINATES.iter().map(|c| c.name.to_string()).collect();

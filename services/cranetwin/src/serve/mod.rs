@@ -93,7 +93,8 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
     let (bus, bus_handle) = Bus::open(zenoh_config).await.map_err(anyhow::Error::msg)?;
     let writer = store::Writer::spawn(store.clone());
     let registry = Arc::new(Registry::default());
-    load_twins(&store, &registry, &bus).await?;
+    let resume = last_poses(&store, &interrupted).await;
+    load_twins(&store, &registry, &bus, &resume).await?;
 
     let (ended_tx, ended_rx) = mpsc::unbounded_channel();
     let sinks = Sinks::new(writer.clone(), bus_handle.clone(), ended_tx);
@@ -182,10 +183,50 @@ async fn shutdown_signal() {
     }
 }
 
+/// Where the crane of each interrupted transfer was at its last stored
+/// sample (twin id → `q`): a restart puts the twin there, as a finished
+/// run would, rather than where the run started. A run whose samples
+/// cannot be read leaves its twin where it was (and says so).
+async fn last_poses(
+    store: &Store,
+    interrupted: &[String],
+) -> std::collections::HashMap<String, (String, Vec<f64>)> {
+    let mut poses = std::collections::HashMap::new();
+    // Oldest first: a twin's newest interrupted run wins.
+    for run_id in interrupted {
+        let Ok(run) = store.get_run(run_id).await else {
+            continue;
+        };
+        let Some(twin_id) = run.twin_id else { continue };
+        match store.trajectory(run_id, None, None, None, Some(1)).await {
+            Ok(t) if !t.data.is_empty() => {
+                // Columns: t_s, then q, then q̇ (`<name>_dot`).
+                let n = t
+                    .columns
+                    .iter()
+                    .skip(1)
+                    .take_while(|c| !c.ends_with("_dot"))
+                    .count();
+                poses.insert(twin_id, (run_id.clone(), t.data[1..1 + n].to_vec()));
+            }
+            Ok(_) => {}
+            Err(e) => eprintln!(
+                "cranetwin: run {run_id}: its last pose is unreadable ({e}); its twin stays where the run started"
+            ),
+        }
+    }
+    poses
+}
+
 /// Twins from the store into the registry and onto the bus. A twin that
 /// was running when the service died is idle again (its run is marked
-/// interrupted).
-async fn load_twins(store: &Store, registry: &Registry, bus: &Bus) -> anyhow::Result<()> {
+/// interrupted), at the last stored pose of that run (`resume`).
+async fn load_twins(
+    store: &Store,
+    registry: &Registry,
+    bus: &Bus,
+    resume: &std::collections::HashMap<String, (String, Vec<f64>)>,
+) -> anyhow::Result<()> {
     let mut offset = 0;
     loop {
         let (page, total) = store
@@ -196,7 +237,7 @@ async fn load_twins(store: &Store, registry: &Registry, bus: &Bus) -> anyhow::Re
             })
             .await?;
         for rec in &page {
-            let stored: StoredTwin = match serde_json::from_str(&rec.spec_json) {
+            let mut stored: StoredTwin = match serde_json::from_str(&rec.spec_json) {
                 Ok(s) => s,
                 Err(e) => {
                     eprintln!(
@@ -214,6 +255,38 @@ async fn load_twins(store: &Store, registry: &Registry, bus: &Bus) -> anyhow::Re
                 store
                     .set_twin_state(&rec.id, store::TwinState::Idle, None)
                     .await?;
+            }
+            if let Some((run_id, q)) = resume.get(&rec.id) {
+                if let Ok(plant) = stored.spec.model.build() {
+                    let coordinates = plant.coordinates();
+                    if q.len() == coordinates.len() && q.iter().all(|v| v.is_finite()) {
+                        // As after a finished run: the payload hangs at rest.
+                        stored.current_q = q
+                            .iter()
+                            .zip(coordinates)
+                            .map(|(v, c)| {
+                                if c.kind == CoordinateKind::SwingAngle {
+                                    0.0
+                                } else {
+                                    *v
+                                }
+                            })
+                            .collect();
+                        store
+                            .update_twin(
+                                &rec.id,
+                                &store::TwinUpdate {
+                                    spec_json: Some(serde_json::to_string(&stored)?),
+                                    ..Default::default()
+                                },
+                            )
+                            .await?;
+                        eprintln!(
+                            "cranetwin: twin {} stands where its interrupted run {run_id} last stored it",
+                            rec.id
+                        );
+                    }
+                }
             }
             let entry = Arc::new(TwinEntry::new(
                 rec.id.clone(),

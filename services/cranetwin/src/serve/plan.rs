@@ -127,11 +127,16 @@ pub fn validate_twin(spec: &TwinCreate, current_q: &[f64]) -> Result<(), ApiErro
             format!("at least {MIN_STEP_S} s (a run takes at most {MAX_STEPS} steps)"),
         ));
     }
-    if spec.record_hz * spec.step_s > 1.0 || spec.telemetry_hz * spec.step_s > 1.0 {
-        return Err(ApiError::invalid(
-            "record_hz",
-            "faster than the physics step",
-        ));
+    for (field, v) in [
+        ("record_hz", spec.record_hz),
+        ("telemetry_hz", spec.telemetry_hz),
+    ] {
+        if v * spec.step_s > 1.0 {
+            return Err(ApiError::invalid(
+                field,
+                format!("{v} Hz is faster than the physics step ({} s)", spec.step_s),
+            ));
+        }
     }
     for (field, v) in [
         ("record_hz", spec.record_hz),

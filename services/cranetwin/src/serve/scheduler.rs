@@ -55,21 +55,59 @@ pub struct RunEnded {
 }
 
 /// Counters for `/metrics`.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub struct SchedulerStats {
     pub steps: AtomicU64,
     /// Largest lag of a paced run behind the wall clock after its batch,
-    /// in the last second (ns): below a control period, it keeps real time.
-    pub max_lag_ns: AtomicU64,
+    /// in the last second (ns), one slot per worker: below a control
+    /// period, it keeps real time. Read through [`Self::max_lag_s`].
+    max_lag_ns: [AtomicU64; GAUGE_SLOTS],
     /// Largest time a paced run waited for its worker, in the last second
-    /// (ns): how stale its published state could be.
-    pub max_stale_ns: AtomicU64,
+    /// (ns), one slot per worker: how stale its published state could be.
+    max_stale_ns: [AtomicU64; GAUGE_SLOTS],
     /// Paced batches that ended more than one control period behind.
     pub late_batches: AtomicU64,
     /// Paced batches that took at least one step (the denominator of
     /// `late_batches`).
     pub paced_batches: AtomicU64,
     pub runs_started: AtomicU64,
+}
+
+/// Workers with their own slot of the per-second gauges (more share one).
+const GAUGE_SLOTS: usize = 64;
+
+impl Default for SchedulerStats {
+    fn default() -> Self {
+        Self {
+            steps: AtomicU64::new(0),
+            max_lag_ns: [const { AtomicU64::new(0) }; GAUGE_SLOTS],
+            max_stale_ns: [const { AtomicU64::new(0) }; GAUGE_SLOTS],
+            late_batches: AtomicU64::new(0),
+            paced_batches: AtomicU64::new(0),
+            runs_started: AtomicU64::new(0),
+        }
+    }
+}
+
+impl SchedulerStats {
+    /// The largest lag over the workers' last windows, s.
+    pub fn max_lag_s(&self) -> f64 {
+        max_over(&self.max_lag_ns)
+    }
+
+    /// The longest wait for a worker over their last windows, s.
+    pub fn max_stale_s(&self) -> f64 {
+        max_over(&self.max_stale_ns)
+    }
+}
+
+fn max_over(slots: &[AtomicU64]) -> f64 {
+    slots
+        .iter()
+        .map(|s| s.load(Ordering::Relaxed))
+        .max()
+        .unwrap_or(0) as f64
+        * 1e-9
 }
 
 /// What a worker measures over one second (or until it runs out of runs)
@@ -84,12 +122,13 @@ struct WindowStats {
 }
 
 impl WindowStats {
-    /// Hands the window to the shared counters and starts a new one.
-    fn publish(&mut self, st: &SchedulerStats) {
-        st.max_lag_ns
-            .store((self.max_lag * 1e9) as u64, Ordering::Relaxed);
-        st.max_stale_ns
-            .store((self.max_stale * 1e9) as u64, Ordering::Relaxed);
+    /// Hands the window to the shared counters (the gauges into this
+    /// worker's slot, so that workers do not overwrite each other's
+    /// maximum) and starts a new one.
+    fn publish(&mut self, st: &SchedulerStats, slot: usize) {
+        let slot = slot % GAUGE_SLOTS;
+        st.max_lag_ns[slot].store((self.max_lag * 1e9) as u64, Ordering::Relaxed);
+        st.max_stale_ns[slot].store((self.max_stale * 1e9) as u64, Ordering::Relaxed);
         st.paced_batches.fetch_add(self.batches, Ordering::Relaxed);
         st.steps.fetch_add(self.steps, Ordering::Relaxed);
         *self = WindowStats::default();
@@ -220,7 +259,7 @@ impl Scheduler {
             threads.push(
                 std::thread::Builder::new()
                     .name(format!("{WORKER_THREAD_PREFIX}-{w}"))
-                    .spawn(move || worker(rx, sinks, shutdown))
+                    .spawn(move || worker(w, rx, sinks, shutdown))
                     .expect("spawn a worker thread"),
             );
         }
@@ -255,7 +294,7 @@ impl Scheduler {
     }
 }
 
-fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
+fn worker(index: usize, rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
     let mut jobs: Vec<Job> = Vec::new();
     let mut lag_window = Instant::now();
     let mut window = WindowStats::default();
@@ -273,10 +312,15 @@ fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
                     &sinks,
                 );
             }
-            window.publish(&sinks.stats);
+            window.publish(&sinks.stats, index);
             return;
         }
         if jobs.is_empty() {
+            if lag_window.elapsed() >= Duration::from_secs(1) {
+                // Idle: nothing waited and nothing lagged this second.
+                window.publish(&sinks.stats, index);
+                lag_window = Instant::now();
+            }
             match rx.recv_timeout(Duration::from_millis(50)) {
                 Ok(job) => jobs.push(job),
                 Err(mpsc::RecvTimeoutError::Timeout) => continue,
@@ -316,7 +360,7 @@ fn worker(rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
             telemetry_sent = Instant::now();
         }
         if lag_window.elapsed() >= Duration::from_secs(1) || jobs.is_empty() {
-            window.publish(&sinks.stats);
+            window.publish(&sinks.stats, index);
             lag_window = Instant::now();
         }
         if fast == 0 {

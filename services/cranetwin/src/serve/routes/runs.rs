@@ -274,6 +274,7 @@ pub struct TrajectoryQuery {
     /// Window end, s.
     pub to: Option<f64>,
     /// Keep at most this many samples (stride decimation, last kept).
+    #[param(minimum = 1, maximum = 200000)]
     pub max_points: Option<usize>,
     /// Comma-separated channel names; `t_s` is always first.
     pub channels: Option<String>,
@@ -414,5 +415,8 @@ pub async fn simulate(
         .scheduler
         .submit(job)
         .map_err(|_| ApiError::Unavailable)?;
+    // A 202 promises a run that a crash does not lose: its row is
+    // committed before the answer.
+    state.writer.flush().await?;
     Ok(accepted(run_id))
 }

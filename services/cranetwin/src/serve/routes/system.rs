@@ -63,11 +63,7 @@ pub async fn metrics(State(state): State<AppStateRef>) -> impl IntoResponse {
     );
     let _ = writeln!(w, "cranetwin_runs_active {}", state.registry.active_runs());
     let _ = writeln!(w, "# HELP cranetwin_realtime_lag_seconds Largest lag of a paced run behind the wall clock after its batch, in the last second.\n# TYPE cranetwin_realtime_lag_seconds gauge");
-    let _ = writeln!(
-        w,
-        "cranetwin_realtime_lag_seconds {}",
-        st.max_lag_ns.load(Ordering::Relaxed) as f64 * 1e-9
-    );
+    let _ = writeln!(w, "cranetwin_realtime_lag_seconds {}", st.max_lag_s());
     let _ = writeln!(
         w,
         "# HELP cranetwin_realtime_staleness_seconds Longest wait of a paced run for its worker in the last second.\n# TYPE cranetwin_realtime_staleness_seconds gauge"
@@ -75,7 +71,7 @@ pub async fn metrics(State(state): State<AppStateRef>) -> impl IntoResponse {
     let _ = writeln!(
         w,
         "cranetwin_realtime_staleness_seconds {}",
-        st.max_stale_ns.load(Ordering::Relaxed) as f64 * 1e-9
+        st.max_stale_s()
     );
     let _ = writeln!(w, "# HELP cranetwin_late_batches_total Paced batches that ended more than one control period behind.\n# TYPE cranetwin_late_batches_total counter");
     let _ = writeln!(

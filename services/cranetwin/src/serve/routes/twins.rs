@@ -320,9 +320,35 @@ pub async fn transfer(
         Some(r) => Some(recorded::recorded_feed(&state.store, r).await?),
         None => None,
     };
+    launch(
+        &state,
+        &twin,
+        &id,
+        &run_id,
+        &req,
+        recorded_run,
+        recorded_feed,
+    )?;
+    // A 202 promises a run that a crash does not lose: its row is
+    // committed before the answer.
+    state.writer.flush().await?;
+    Ok(super::runs::accepted(run_id))
+}
+
+/// The part of a transfer under the twin's lock (no await in it): plan,
+/// build, store the start, hand the run to a worker, announce it.
+fn launch(
+    state: &crate::serve::AppState,
+    twin: &Arc<TwinEntry>,
+    id: &str,
+    run_id: &str,
+    req: &TransferRequest,
+    recorded_run: Option<String>,
+    recorded_feed: Option<LiveFeed>,
+) -> Result<(), ApiError> {
     let mut i = twin.lock();
     if i.deleting {
-        return Err(ApiError::not_found("twin", &id));
+        return Err(ApiError::not_found("twin", id));
     }
     match i.state {
         TwinState::Running => {
@@ -339,7 +365,7 @@ pub async fn transfer(
         }
         TwinState::Idle => {}
     }
-    let scenario = plan::transfer(&i.spec, &i.current_q, &req, &format!("transfer {run_id}"))?;
+    let scenario = plan::transfer(&i.spec, &i.current_q, req, &format!("transfer {run_id}"))?;
     let epoch_s = unix_now_s();
     let live = match &i.spec.motion {
         MotionSource::Zenoh { timeout_s, .. } | MotionSource::Rest { timeout_s, .. } => {
@@ -389,8 +415,8 @@ pub async fn transfer(
         }
     }
     let (run, acc) = super::runs::prepare(
-        &run_id,
-        Some(id.clone()),
+        run_id,
+        Some(id.to_string()),
         "transfer",
         req.pace,
         &scenario,
@@ -406,8 +432,8 @@ pub async fn transfer(
     state
         .writer
         .run_started(NewRun {
-            id: run_id.clone(),
-            twin_id: Some(id.clone()),
+            id: run_id.to_string(),
+            twin_id: Some(id.to_string()),
             kind: RunKind::Transfer,
             config_json: config,
             seed: scenario.seed(),
@@ -420,9 +446,7 @@ pub async fn transfer(
     i.current_run = Some(run.clone());
     i.updated_at_ms = now_ms();
     drop(i);
-    let _ = state
-        .writer
-        .twin_state(&id, store::TwinState::Running, None);
+    let _ = state.writer.twin_state(id, store::TwinState::Running, None);
     state.registry.insert_run(run.clone());
     let state_key: Arc<str> = Arc::from(keys::state_key(&twin.vessel, &twin.id).as_str());
     let job = Job::new(
@@ -453,7 +477,7 @@ pub async fn transfer(
         event: "run",
         json: payload,
     });
-    Ok(super::runs::accepted(run_id))
+    Ok(())
 }
 
 /// [`FeedBatch`] as it arrives: each sample is read on its own, so that

@@ -1080,6 +1080,19 @@ fn sse_streams_state_and_run_events() {
         "finished"
     );
     let _ = stream.read(&mut [0u8; 1]);
+    // A run that ends between telemetry instants (7 Hz, 1.0 s) still
+    // publishes the state it ended in.
+    let mut t = gantry_twin(json!({"kind": "still"}));
+    t["telemetry_hz"] = json!(7.0);
+    let seven = create_twin(&svc, &t);
+    let run = start_transfer(
+        &svc,
+        &seven,
+        &json!({"target": {"y": 0.3}, "planner": {"kind": "smooth_step", "duration_s": 0.8}, "settle_s": 0.2, "pace": "fast"}),
+    );
+    let done = svc.wait_run(&run, Duration::from_secs(10));
+    let doc = svc.get(&format!("/api/v1/twins/{seven}")).json();
+    assert_eq!(doc["latest"]["t_s"], done["simulated_s"], "{doc} {done}");
 }
 
 #[test]

@@ -658,7 +658,12 @@ fn telemetry(job: &mut Job, sinks: &Sinks) {
 /// Ends a run: the last rows and the metrics to the store, the twin back to
 /// idle (or faulted), the lifecycle task told.
 fn finish(mut job: Job, status: StoredStatus, fault: Option<String>, sinks: &Sinks) {
-    // The run's last states go out before its end event.
+    // The state the run ended in, if it was not on the telemetry grid
+    // (a subscriber sees where the crane stopped); then the run's last
+    // states go out before its end event.
+    if job.k > 0 && !(job.k - 1).is_multiple_of(job.telemetry_every) {
+        telemetry(&mut job, sinks);
+    }
     sinks.send_telemetry();
     // The row of the current time, if it was not on the grid.
     if job.k > 0 && job.last_recorded_k != Some(job.k - 1) {

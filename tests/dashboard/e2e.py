@@ -635,8 +635,23 @@ def test(page, base, art):
     log(f"  live plain objects {objs_a[0]} -> {objs_b[0]}, arrays {objs_a[1]} -> {objs_b[1]} "
         f"(max +{OBJECTS_GROWTH_MAX} each)")
     check(n_b > n_a, f"#plot-positions did not grow while live ({n_a} -> {n_b} samples)")
-    check(growth < HEAP_GROWTH_MAX,
-          f"the live view's JS heap grew {growth / 1e3:.0f} kB in {t_b - t_a:.0f} s (max {HEAP_GROWTH_MAX / 1e3:.0f} kB)")
+    if growth >= HEAP_GROWTH_MAX:
+        # Over budget once: a leak grows again in the next window, a
+        # one-time allocation (V8 tiering up the drawing code on a loaded
+        # machine; seen once at +703 kB with the object counts flat) does
+        # not. Watch 8 s more against the budget scaled to 8 s.
+        cdp = page.context.new_cdp_session(page)
+        time.sleep(max(0.0, 28.0 - (time.monotonic() - t_live)))
+        check(page.locator("#twin-state").inner_text().strip() == "running", "the long run ended before 28 s")
+        heap_c, _ = heap_and_nodes(cdp, page)
+        t_c = time.monotonic() - t_live
+        cdp.detach()
+        budget = HEAP_GROWTH_MAX * (t_c - t_b) / (t_b - t_a)
+        log(f"  heap over budget once; then {(heap_c - heap_b) / 1e3:+.1f} kB in {t_c - t_b:.1f} s "
+            f"(max {budget / 1e3:.0f} kB)")
+        check(heap_c - heap_b < budget,
+              f"the live view's JS heap grew {growth / 1e3:.0f} kB in {t_b - t_a:.0f} s (max {HEAP_GROWTH_MAX / 1e3:.0f} kB), "
+              f"then {(heap_c - heap_b) / 1e3:.0f} kB in {t_c - t_b:.0f} s (max {budget / 1e3:.0f} kB)")
     for kind, a, b in (("plain objects", objs_a[0], objs_b[0]), ("arrays", objs_a[1], objs_b[1])):
         check(b - a < OBJECTS_GROWTH_MAX,
               f"the live view holds {b - a} more {kind} after {t_b - t_a:.0f} s ({a} -> {b}; max +{OBJECTS_GROWTH_MAX})")

@@ -595,6 +595,26 @@ fn values_that_could_never_run_are_refused_when_given() {
         422,
         Some("motion.samples[0]"),
     );
+    // Magnitudes no crane has: a payload of 1e300 kg, a start 1e300 m
+    // along the rail, a rope let out at 1e300 m/s.
+    let mut bad = good.clone();
+    bad["model"]["params"] = json!({"payload_mass_kg": 1e300});
+    let p = problem(
+        &svc.post("/api/v1/twins", &bad),
+        422,
+        Some("model.params.payload_mass_kg"),
+    );
+    assert!(p["detail"].as_str().unwrap().contains("at most"), "{p}");
+    let mut bad = good.clone();
+    bad["initial_q"][0] = json!(1e300);
+    problem(&svc.post("/api/v1/twins", &bad), 422, Some("initial_q[0]"));
+    let mut bad = good.clone();
+    bad["model"]["friction"] = json!({"viscous": [0.0, 1e300, 0.0]});
+    problem(
+        &svc.post("/api/v1/twins", &bad),
+        422,
+        Some("model.friction.viscous[1]"),
+    );
     // A step no run could take, and default planners no transfer could use.
     let mut bad = good.clone();
     bad["step_s"] = json!(1e-300);
@@ -668,6 +688,77 @@ fn values_that_could_never_run_are_refused_when_given() {
     // Nothing of it is left behind.
     let list = svc.get("/api/v1/twins").json();
     assert_eq!(list["total"], 3, "{list}");
+}
+
+/// A client that opens a connection and says nothing, or sends its
+/// headers a few bytes at a time, is closed once the header-read timeout
+/// has passed; connections beyond `max_connections` wait (in the kernel's
+/// backlog) until one is free, and are then served.
+#[test]
+fn silent_or_trickling_clients_are_closed_and_connections_capped() {
+    let dir = Scratch::new("slow-clients");
+    let db = dir.0.join("cranetwin.db");
+    let svc = Service::start_with(
+        &dir.0,
+        &db,
+        free_port(),
+        None,
+        Some("header_read_timeout_s = 1.0\nmax_connections = 3\n"),
+    );
+    let addr = svc.base.trim_start_matches("http://").to_string();
+    let t0 = Instant::now();
+    let mut held: Vec<TcpStream> = (0..3).map(|_| TcpStream::connect(&addr).unwrap()).collect();
+    held[1].write_all(b"GET /healthz HTTP/1.1\r\n").unwrap();
+    // The trickle goes on past the timeout: it is the headers' time that
+    // counts, not the gaps between bytes.
+    let mut trickle = held.pop().unwrap();
+    let trickler = std::thread::spawn(move || {
+        for b in b"GET /healthz HTTP/1.1\r\nHost: x\r\nX-Slow: aaaaaaaaaaaaaaaaaaaa" {
+            if trickle.write_all(&[*b]).is_err() {
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        false
+    });
+    // A fourth client is not answered while three connections are held.
+    let mut fourth = TcpStream::connect(&addr).unwrap();
+    fourth
+        .write_all(b"GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+        .unwrap();
+    fourth
+        .set_read_timeout(Some(Duration::from_millis(400)))
+        .unwrap();
+    let mut buf = [0u8; 64];
+    assert!(
+        fourth.read(&mut buf).is_err(),
+        "answered while all connections were held"
+    );
+    // The held ones are closed by the service...
+    for s in &mut held {
+        s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+        let mut rest = Vec::new();
+        let _ = s.read_to_end(&mut rest);
+    }
+    let closed_after = t0.elapsed();
+    assert!(
+        closed_after >= Duration::from_millis(900) && closed_after < Duration::from_secs(6),
+        "{closed_after:?}"
+    );
+    assert!(
+        trickler.join().unwrap(),
+        "the trickling client was not cut off"
+    );
+    // ...and the fourth is served.
+    fourth
+        .set_read_timeout(Some(Duration::from_secs(10)))
+        .unwrap();
+    let mut reply = String::new();
+    fourth.read_to_string(&mut reply).unwrap();
+    assert!(reply.starts_with("HTTP/1.1 200"), "{reply}");
+    assert!(reply.ends_with("ok\n"), "{reply}");
+    // Requests that send their headers at once are not affected.
+    assert_eq!(svc.get("/readyz").status, 200);
 }
 
 /// A REST batch is judged sample by sample: a `null` (a value the sensor

@@ -99,6 +99,18 @@ impl Service {
         zenoh_port: u16,
         token: Option<&str>,
     ) -> Service {
+        Self::start_with(dir, db, zenoh_port, token, None)
+    }
+
+    /// Starts the service with a bearer token and a configuration file of
+    /// `config_toml` (`--config`), either optional.
+    pub fn start_with(
+        dir: &Path,
+        db: &Path,
+        zenoh_port: u16,
+        token: Option<&str>,
+        config_toml: Option<&str>,
+    ) -> Service {
         let cfg = zenoh_config(dir, zenoh_port);
         let mut cmd = Command::new(env!("CARGO_BIN_EXE_cranetwin"));
         cmd.current_dir(dir)
@@ -109,6 +121,11 @@ impl Service {
             .env_remove("CRANETWIN_TOKEN");
         if let Some(t) = token {
             cmd.env("CRANETWIN_TOKEN", t);
+        }
+        if let Some(text) = config_toml {
+            let file = dir.join("cranetwin.toml");
+            std::fs::write(&file, text).unwrap();
+            cmd.arg("--config").arg(file);
         }
         let mut child = cmd
             .env_remove("ZENOH_CONFIG")

@@ -74,6 +74,8 @@ impl<const N: usize> Friction<N> {
                     ),
                 ));
             }
+            crate::model::within_limit(&format!("friction.viscous[{i}]"), self.viscous[i])?;
+            crate::model::within_limit(&format!("friction.coulomb[{i}]"), self.coulomb[i])?;
         }
         if let CoulombLaw::Tanh { velocity_scale } = self.coulomb_law {
             if !(velocity_scale.is_finite() && velocity_scale > 0.0) {
@@ -82,6 +84,7 @@ impl<const N: usize> Friction<N> {
                     format!("must be a positive finite number, got {velocity_scale}"),
                 ));
             }
+            crate::model::within_limit("friction.coulomb_law.velocity_scale", velocity_scale)?;
         }
         Ok(())
     }
@@ -221,6 +224,7 @@ impl WindDrag {
                     format!("must be a non-negative finite number, got {v}"),
                 ));
             }
+            crate::model::within_limit(field, v)?;
         }
         Ok(())
     }

@@ -474,6 +474,61 @@ mod tests {
         }
     }
 
+    /// Every parameter of every model, set far beyond any crane (10³⁰⁰ of
+    /// its unit), is refused by name; at its limit it is still taken.
+    #[test]
+    fn parameters_beyond_any_crane_name_the_field() {
+        use crate::model::magnitude_limit;
+        for kind in MODEL_KINDS {
+            let spec = serde_json::to_value(ModelSpec::thesis(kind).unwrap()).unwrap();
+            let params = spec["params"].as_object().unwrap().clone();
+            assert!(!params.is_empty(), "{kind}");
+            for (name, value) in &params {
+                let indices: Vec<Option<usize>> = match value {
+                    serde_json::Value::Array(a) => (0..a.len()).map(Some).collect(),
+                    _ => vec![None],
+                };
+                for index in indices {
+                    let field = match index {
+                        Some(i) => format!("{name}[{i}]"),
+                        None => name.clone(),
+                    };
+                    let set = |v: f64| {
+                        let mut s = spec.clone();
+                        let slot = match index {
+                            Some(i) => &mut s["params"][name][i],
+                            None => &mut s["params"][name],
+                        };
+                        *slot = serde_json::json!(v);
+                        serde_json::from_value::<ModelSpec>(s).unwrap().build()
+                    };
+                    let e = set(1e300).unwrap_err();
+                    assert_eq!(e.field, format!("params.{field}"), "{kind}");
+                    assert!(e.reason.contains("at most"), "{kind} {field}: {}", e.reason);
+                    let (limit, _) = magnitude_limit(&field);
+                    assert!(limit >= 100.0, "{field}");
+                    // Geometry may tie one length to another (a rope
+                    // longer than the tower is fine, a tower below the
+                    // boom's pivot may not be): only the limit itself is
+                    // checked to be accepted where the model takes any
+                    // value of that size.
+                    if let Err(e) = set(limit) {
+                        assert!(
+                            !e.reason.contains("at most"),
+                            "{kind} {field}: {}",
+                            e.reason
+                        );
+                    }
+                }
+            }
+        }
+        let s: ModelSpec = serde_json::from_str(
+            r#"{"kind": "gantry_2d", "friction": {"viscous": [1e300, 0, 0]}}"#,
+        )
+        .unwrap();
+        assert_eq!(s.build().unwrap_err().field, "friction.viscous[0]");
+    }
+
     #[test]
     fn spec_round_trips() {
         for kind in MODEL_KINDS {

@@ -31,6 +31,13 @@ pub enum RunError {
 /// 1 ms.
 pub const MAX_STEPS: usize = 10_000_000;
 
+/// Largest |q| a run may start from, in the coordinate's unit (m or
+/// rad): 10 km, or 1,600 turns of slew. Beyond it a state is no crane's,
+/// and squares of it in the equations of motion lose every digit.
+pub const MAX_INITIAL_Q: f64 = 1e4;
+/// Largest |q̇| a run may start with (m/s or rad/s).
+pub const MAX_INITIAL_Q_DOT: f64 = 1e3;
+
 /// Longest control period, s.
 pub const MAX_CONTROL_PERIOD_S: f64 = 1.0;
 
@@ -362,6 +369,25 @@ where
         plant
             .check_state(0.0, &state.q, &state.qd)
             .map_err(|e| BuildError::new("initial", e.to_string()))?;
+        for (i, c) in M::COORDINATES.iter().enumerate() {
+            for (field, v, limit, unit) in [
+                ("initial.q", state.q[i], MAX_INITIAL_Q, c.unit),
+                ("initial.q_dot", state.qd[i], MAX_INITIAL_Q_DOT, ""),
+            ] {
+                if v.abs() > limit {
+                    let unit = if unit.is_empty() {
+                        format!("{}/s", c.unit)
+                    } else {
+                        unit.to_string()
+                    };
+                    return Err(BuildError::new(
+                        format!("{field}[{i}]"),
+                        format!("{} = {v} is beyond {limit:e} {unit} in magnitude", c.name),
+                    )
+                    .into());
+                }
+            }
+        }
         if s.reference.len() != N {
             return Err(BuildError::new(
                 "reference",

@@ -19,6 +19,8 @@ use std::io;
 use serde::ser::{SerializeSeq, SerializeStruct};
 use serde::{Serialize, Serializer};
 
+use sqlx::SqliteConnection;
+
 use super::records::parse_columns_json;
 use super::samples::value_at;
 use super::{Store, StoreError};
@@ -110,24 +112,79 @@ impl Serialize for Trajectory {
     }
 }
 
-/// A chunk as the window query returns it.
+/// How a window bound is widened: a row recorded at `k · h` is found by
+/// a bound the client computed as the same time another way (`0.3` for
+/// `300 · 0.001 = 0.30000000000000004`). One part in 10⁹ of the time,
+/// and at least 1 ns: always under 1 % of a step (steps ≥ 10 µs, runs ≤
+/// 10⁷ steps), so it never takes in a neighbouring row.
+fn bound_slack(t: f64) -> f64 {
+    1e-9 * t.abs().max(1.0)
+}
+
+/// Chunks read per query when copying a window: bounds the memory a fetch
+/// holds besides its result (32 × 1,024 rows; 7.9 MB at 30 channels).
+const CHUNKS_PER_READ: i64 = 32;
+
+/// What a window of one run holds, found from the chunk index before any
+/// sample is copied: the size of the answer is known (to refuse it, or to
+/// reserve memory for it) before it is built.
+#[derive(Debug, Clone)]
+pub struct TrajectoryPlan {
+    run_id: String,
+    /// Picked column names (`t_s` first) and their indices in a row.
+    columns: Vec<String>,
+    pick: Vec<usize>,
+    /// Values per stored row.
+    width: usize,
+    /// The window's rows in each chunk: `(seq, first, end)`, in order.
+    pieces: Vec<(i64, usize, usize)>,
+    stride: Stride,
+}
+
+impl TrajectoryPlan {
+    /// Rows in the window before decimation.
+    pub fn total_in_window(&self) -> usize {
+        self.stride.n
+    }
+
+    /// Rows the trajectory will hold.
+    pub fn rows(&self) -> usize {
+        self.stride.count()
+    }
+
+    /// Values the trajectory will hold (rows × picked channels).
+    pub fn values(&self) -> usize {
+        self.rows() * self.pick.len()
+    }
+
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+}
+
+/// A chunk's place in the index.
 #[derive(sqlx::FromRow)]
-struct ChunkRow {
+struct ChunkMeta {
+    seq: i64,
     t_first_s: f64,
     t_last_s: f64,
     row_count: i64,
-    data: Vec<u8>,
 }
 
 impl Store {
     /// The samples of run `run_id` with `from_s ≤ t_s ≤ to_s` (either bound
-    /// optional), the channels named in `channels` (all if `None`; `t_s` is
-    /// always included, first; order as given, repeats ignored), and at
-    /// most `max_points` rows (module docs: stride decimation).
+    /// optional, each widened by [`bound_slack`]), the channels named in
+    /// `channels` (all if `None`; `t_s` is always included, first; order as
+    /// given, repeats ignored), and at most `max_points` rows (module docs:
+    /// stride decimation).
     ///
-    /// Reads only the chunks that overlap the window (found from the
-    /// index), and decodes only the selected rows and channels. A run with
-    /// no samples in the window gives an empty trajectory, not an error.
+    /// Plans the window from the chunk index, then copies the planned rows
+    /// reading [`CHUNKS_PER_READ`] chunks at a time, all in one read
+    /// transaction: the writer may rewrite a running run's tail meanwhile,
+    /// and this read sees the run as it was when it began. Only the
+    /// window's chunks are read, and only the selected rows and channels
+    /// decoded. A run with no samples in the window gives an empty
+    /// trajectory, not an error.
     pub async fn trajectory(
         &self,
         run_id: &str,
@@ -136,99 +193,195 @@ impl Store {
         channels: Option<&[String]>,
         max_points: Option<usize>,
     ) -> Result<Trajectory, StoreError> {
-        for (field, bound) in [("from", from_s), ("to", to_s)] {
-            if let Some(t) = bound {
-                if !t.is_finite() {
-                    return Err(StoreError::invalid(field, format!("{t} is not a time")));
-                }
+        let mut tx = self.pool.begin().await?;
+        let plan = plan_on(&mut tx, run_id, from_s, to_s, channels, max_points).await?;
+        let t = read_on(&mut tx, &plan).await?;
+        tx.rollback().await?;
+        Ok(t)
+    }
+
+    /// What [`Store::trajectory`] would return, in size: found from the
+    /// chunk index (and the chunks at the window's edges) without copying
+    /// a sample, to refuse a fetch or reserve memory for it first. A
+    /// running run may have grown by the time it is fetched.
+    pub async fn plan_trajectory(
+        &self,
+        run_id: &str,
+        from_s: Option<f64>,
+        to_s: Option<f64>,
+        channels: Option<&[String]>,
+        max_points: Option<usize>,
+    ) -> Result<TrajectoryPlan, StoreError> {
+        let mut tx = self.pool.begin().await?;
+        let plan = plan_on(&mut tx, run_id, from_s, to_s, channels, max_points).await?;
+        tx.rollback().await?;
+        Ok(plan)
+    }
+}
+
+/// Finds the window's rows from the chunk index: only the chunks at the
+/// window's edges are read, to find where in them it starts and ends.
+async fn plan_on(
+    conn: &mut SqliteConnection,
+    run_id: &str,
+    from_s: Option<f64>,
+    to_s: Option<f64>,
+    channels: Option<&[String]>,
+    max_points: Option<usize>,
+) -> Result<TrajectoryPlan, StoreError> {
+    for (field, bound) in [("from", from_s), ("to", to_s)] {
+        if let Some(t) = bound {
+            if !t.is_finite() {
+                return Err(StoreError::invalid(field, format!("{t} is not a time")));
             }
         }
-        if let (Some(a), Some(b)) = (from_s, to_s) {
-            if a > b {
-                return Err(StoreError::invalid(
-                    "to",
-                    format!("{b} is before from = {a}"),
-                ));
-            }
+    }
+    if let (Some(a), Some(b)) = (from_s, to_s) {
+        if a > b {
+            return Err(StoreError::invalid(
+                "to",
+                format!("{b} is before from = {a}"),
+            ));
         }
-        if max_points == Some(0) {
-            return Err(StoreError::invalid("max_points", "must be at least 1"));
-        }
+    }
+    if max_points == Some(0) {
+        return Err(StoreError::invalid("max_points", "must be at least 1"));
+    }
+    let from = from_s.map_or(f64::NEG_INFINITY, |t| t - bound_slack(t));
+    let to = to_s.map_or(f64::INFINITY, |t| t + bound_slack(t));
 
-        let mut conn = self.pool.acquire().await?;
-        let columns_json: Option<String> =
-            sqlx::query_scalar("SELECT columns_json FROM runs WHERE id = ?")
-                .bind(run_id)
-                .fetch_optional(&mut *conn)
-                .await?;
-        let columns_json = columns_json.ok_or_else(|| StoreError::not_found("run", run_id))?;
-        let all_columns = parse_columns_json(&columns_json, run_id)?;
-        let width = all_columns.len();
-        let pick = pick_channels(&all_columns, channels)?;
+    let columns_json: Option<String> =
+        sqlx::query_scalar("SELECT columns_json FROM runs WHERE id = ?")
+            .bind(run_id)
+            .fetch_optional(&mut *conn)
+            .await?;
+    let columns_json = columns_json.ok_or_else(|| StoreError::not_found("run", run_id))?;
+    let all_columns = parse_columns_json(&columns_json, run_id)?;
+    let width = all_columns.len();
+    let pick = pick_channels(&all_columns, channels)?;
 
-        let mut qb = sqlx::QueryBuilder::new(
-            "SELECT t_first_s, t_last_s, row_count, data FROM sample_chunks WHERE run_id = ",
-        );
-        qb.push_bind(run_id);
-        if let Some(from) = from_s {
-            qb.push(" AND t_last_s >= ").push_bind(from);
-        }
-        if let Some(to) = to_s {
-            qb.push(" AND t_first_s <= ").push_bind(to);
-        }
-        qb.push(" ORDER BY seq");
-        let chunks: Vec<ChunkRow> = qb.build_query_as().fetch_all(&mut *conn).await?;
-        drop(conn);
+    let mut qb = sqlx::QueryBuilder::new(
+        "SELECT seq, t_first_s, t_last_s, row_count FROM sample_chunks WHERE run_id = ",
+    );
+    qb.push_bind(run_id);
+    if from_s.is_some() {
+        qb.push(" AND t_last_s >= ").push_bind(from);
+    }
+    if to_s.is_some() {
+        qb.push(" AND t_first_s <= ").push_bind(to);
+    }
+    qb.push(" ORDER BY seq");
+    let chunks: Vec<ChunkMeta> = qb.build_query_as().fetch_all(&mut *conn).await?;
 
-        // Pass 1: the window's rows in each chunk, as [first, end) ranges.
-        let from = from_s.unwrap_or(f64::NEG_INFINITY);
-        let to = to_s.unwrap_or(f64::INFINITY);
-        let mut ranges: Vec<(usize, usize, usize)> = Vec::with_capacity(chunks.len());
-        let mut n = 0usize;
-        for (ci, c) in chunks.iter().enumerate() {
-            let rows = usize::try_from(c.row_count).unwrap_or(0);
-            if rows == 0 || c.data.len() != rows * width * 8 {
-                return Err(StoreError::Corrupt(format!(
-                    "run '{run_id}': a chunk of {} bytes for {} rows of {width}",
-                    c.data.len(),
-                    c.row_count
-                )));
-            }
-            let (first, end) = if c.t_first_s >= from && c.t_last_s <= to {
-                (0, rows)
-            } else {
-                let t = |r: usize| value_at(&c.data, r * width);
-                let first = (0..rows).find(|&r| t(r) >= from).unwrap_or(rows);
-                let end = (first..rows).find(|&r| t(r) > to).unwrap_or(rows);
-                (first, end)
+    let mut pieces = Vec::with_capacity(chunks.len());
+    let mut n = 0usize;
+    for c in &chunks {
+        let rows = usize::try_from(c.row_count).unwrap_or(0);
+        let (first, end) = if c.t_first_s >= from && c.t_last_s <= to {
+            (0, rows)
+        } else {
+            // An edge of the window: where in this chunk it lies.
+            let data: Vec<u8> =
+                sqlx::query_scalar("SELECT data FROM sample_chunks WHERE run_id = ? AND seq = ?")
+                    .bind(run_id)
+                    .bind(c.seq)
+                    .fetch_one(&mut *conn)
+                    .await?;
+            check_chunk(run_id, &data, rows, width)?;
+            let t = |r: usize| value_at(&data, r * width);
+            let first = (0..rows).find(|&r| t(r) >= from).unwrap_or(rows);
+            let end = (first..rows).find(|&r| t(r) > to).unwrap_or(rows);
+            (first, end)
+        };
+        if end > first {
+            pieces.push((c.seq, first, end));
+            n += end - first;
+        }
+    }
+    Ok(TrajectoryPlan {
+        run_id: run_id.to_string(),
+        columns: pick.iter().map(|&c| all_columns[c].clone()).collect(),
+        pick,
+        width,
+        pieces,
+        stride: Stride::new(n, max_points),
+    })
+}
+
+/// Copies the planned rows' picked values, [`CHUNKS_PER_READ`] chunks a
+/// query, on the connection (and so the snapshot) that planned them.
+async fn read_on(
+    conn: &mut SqliteConnection,
+    plan: &TrajectoryPlan,
+) -> Result<Trajectory, StoreError> {
+    let keep = plan.stride;
+    let mut data = Vec::with_capacity(plan.values());
+    let (Some(&(first_seq, ..)), Some(&(last_seq, ..))) = (plan.pieces.first(), plan.pieces.last())
+    else {
+        return Ok(plan.trajectory(data));
+    };
+    let mut pieces = plan.pieces.iter().peekable();
+    let mut i = 0usize; // row index within the window
+    let mut next_seq = first_seq;
+    while next_seq <= last_seq {
+        let batch: Vec<(i64, i64, Vec<u8>)> = sqlx::query_as(
+            "SELECT seq, row_count, data FROM sample_chunks \
+             WHERE run_id = ? AND seq >= ? AND seq <= ? ORDER BY seq LIMIT ?",
+        )
+        .bind(&plan.run_id)
+        .bind(next_seq)
+        .bind(last_seq)
+        .bind(CHUNKS_PER_READ)
+        .fetch_all(&mut *conn)
+        .await?;
+        let Some(&(batch_last, ..)) = batch.last() else {
+            break;
+        };
+        for (seq, row_count, blob) in &batch {
+            let Some(&(_, first, end)) = pieces.next_if(|p| p.0 == *seq) else {
+                continue;
             };
-            if end > first {
-                ranges.push((ci, first, end));
-                n += end - first;
-            }
-        }
-
-        // Pass 2: copy the kept rows' picked values.
-        let keep = Stride::new(n, max_points);
-        let mut data = Vec::with_capacity(keep.count() * pick.len());
-        let mut i = 0usize; // row index within the window
-        for &(ci, first, end) in &ranges {
-            let blob = &chunks[ci].data;
-            for r in first..end {
+            let rows = usize::try_from(*row_count).unwrap_or(0);
+            check_chunk(&plan.run_id, blob, rows, plan.width)?;
+            for r in first..end.min(rows) {
                 if keep.keeps(i) {
-                    let base = r * width;
-                    data.extend(pick.iter().map(|&c| value_at(blob, base + c)));
+                    let base = r * plan.width;
+                    data.extend(plan.pick.iter().map(|&c| value_at(blob, base + c)));
                 }
                 i += 1;
             }
         }
-        Ok(Trajectory {
-            columns: pick.iter().map(|&c| all_columns[c].clone()).collect(),
-            data,
-            decimated: keep.k > 1 || keep.only_last,
-            total_in_window: n,
-        })
+        next_seq = batch_last + 1;
     }
+    if i != plan.stride.n {
+        return Err(StoreError::Corrupt(format!(
+            "run '{}': {i} rows read where the index gave {}",
+            plan.run_id, plan.stride.n
+        )));
+    }
+    Ok(plan.trajectory(data))
+}
+
+impl TrajectoryPlan {
+    fn trajectory(&self, data: Vec<f64>) -> Trajectory {
+        Trajectory {
+            columns: self.columns.clone(),
+            data,
+            decimated: self.stride.k > 1 || self.stride.only_last,
+            total_in_window: self.stride.n,
+        }
+    }
+}
+
+/// A chunk's blob holds `rows` rows of `width` values.
+fn check_chunk(run_id: &str, data: &[u8], rows: usize, width: usize) -> Result<(), StoreError> {
+    if rows == 0 || data.len() != rows * width * 8 {
+        return Err(StoreError::Corrupt(format!(
+            "run '{run_id}': a chunk of {} bytes for {rows} rows of {width}",
+            data.len()
+        )));
+    }
+    Ok(())
 }
 
 /// Column indices for `channels`: `t_s` (index 0) first, then the named
@@ -475,6 +628,113 @@ mod tests {
         assert_eq!(w.total_in_window, 201);
         let got: Vec<usize> = w.rows().map(|r| (r[0] * 20.0).round() as usize).collect();
         assert_eq!(got, (200..=400).step_by(10).collect::<Vec<_>>());
+    }
+
+    #[tokio::test]
+    async fn a_bound_finds_the_row_recorded_at_that_time() {
+        let db = TempDb::new("traj-slack");
+        let store = Store::open(db.path()).await.unwrap();
+        let writer = Writer::spawn(store.clone());
+        writer
+            .run_started(new_run("r", None, 2, RunStatus::Running))
+            .unwrap();
+        // Times as a run records them, k · h with h = 1 ms: 9 · 0.001 is
+        // 0.009000000000000001, and 0.009 is the time a client asks for.
+        let data: Vec<f64> = (0..1000)
+            .flat_map(|k| [k as f64 * 0.001, k as f64])
+            .collect();
+        assert_ne!(9.0 * 0.001, 0.009);
+        assert_ne!(71.0 * 0.001, 0.071);
+        writer.append_samples("r", data).unwrap();
+        writer.shutdown().await.unwrap();
+        let t = store
+            .trajectory("r", Some(0.009), Some(0.009), None, None)
+            .await
+            .unwrap();
+        assert_eq!(t.data, [9.0 * 0.001, 9.0]);
+        let t = store
+            .trajectory("r", Some(0.009), Some(0.071), None, None)
+            .await
+            .unwrap();
+        assert_eq!(t.len(), 63, "both ends included");
+        assert_eq!((t.data[1], t.data[t.data.len() - 1]), (9.0, 71.0));
+        // The slack is far below a step: the neighbours stay out.
+        let t = store
+            .trajectory("r", Some(0.3005), Some(0.3005), None, None)
+            .await
+            .unwrap();
+        assert!(t.is_empty());
+    }
+
+    #[tokio::test]
+    async fn a_plan_gives_the_size_of_the_answer() {
+        let db = TempDb::new("traj-plan");
+        let store = Store::open(db.path()).await.unwrap();
+        recorded_run(&store, "r", 5000, 4, 17).await;
+        let ch: Vec<String> = vec!["c2".into()];
+        for (from, to, channels, max) in [
+            (None, None, None, None),
+            (Some(3.0), Some(200.0), None, None),
+            (Some(3.0), None, Some(&ch[..]), Some(100)),
+            (None, Some(0.0), None, Some(1)),
+            (Some(1e4), None, None, None),
+        ] {
+            let plan = store
+                .plan_trajectory("r", from, to, channels, max)
+                .await
+                .unwrap();
+            let t = store
+                .trajectory("r", from, to, channels, max)
+                .await
+                .unwrap();
+            assert_eq!(plan.rows(), t.len(), "{from:?} {to:?} {max:?}");
+            assert_eq!(plan.values(), t.data.len());
+            assert_eq!(plan.total_in_window(), t.total_in_window);
+            assert_eq!(plan.columns(), &t.columns[..]);
+        }
+        assert!(matches!(
+            store.plan_trajectory("nope", None, None, None, None).await,
+            Err(StoreError::NotFound { what: "run", .. })
+        ));
+    }
+
+    /// The writer moves a running run's tail to new chunks as it fills;
+    /// a fetch meanwhile must see the run as of one instant, every row
+    /// once, in order.
+    #[tokio::test]
+    async fn a_fetch_while_the_run_grows_sees_one_instant_of_it() {
+        let db = TempDb::new("traj-growing");
+        let store = Store::open(db.path()).await.unwrap();
+        let writer = Writer::spawn(store.clone());
+        writer
+            .run_started(new_run("r", None, 3, RunStatus::Running))
+            .unwrap();
+        writer.flush().await.unwrap();
+        let w = writer.clone();
+        let grow = tokio::spawn(async move {
+            let mut i = 0;
+            while i < 6000 {
+                w.append_samples("r", rows(i, 37, 3)).unwrap();
+                i += 37;
+                w.flush().await.unwrap();
+            }
+        });
+        let mut fetches = 0;
+        let mut sizes = std::collections::BTreeSet::new();
+        while !grow.is_finished() {
+            let t = store.trajectory("r", None, None, None, None).await.unwrap();
+            assert_eq!(t.data, rows(0, t.len(), 3), "after {fetches} fetches");
+            let w = store
+                .trajectory("r", Some(10.0), None, None, Some(50))
+                .await
+                .unwrap();
+            assert!(w.len() <= 50);
+            sizes.insert(t.len());
+            fetches += 1;
+        }
+        grow.await.unwrap();
+        writer.shutdown().await.unwrap();
+        assert!(sizes.len() > 3, "the fetches saw the run grow: {sizes:?}");
     }
 
     #[tokio::test]

@@ -218,9 +218,50 @@ pub trait CraneModel<const N: usize>: Clone + Send + Sync + 'static {
     }
 }
 
+/// The largest magnitude a parameter in the unit of `field` may have (by
+/// the unit suffix of its name, an index like `[0]` ignored), and the
+/// unit. Far beyond any crane afloat — the largest crane vessels lift
+/// 20,000 t (2·10⁷ kg) with booms of about 150 m — and small enough that
+/// no product in the equations of motion comes near overflow: a mass of
+/// 10³⁰⁸ kg is refused, not turned into an infinite state.
+pub fn magnitude_limit(field: &str) -> (f64, &'static str) {
+    let name = field.split('[').next().unwrap_or(field);
+    if name.ends_with("_kg_m2") {
+        (1e14, "kg m²") // 10⁸ kg at 1 km
+    } else if name.ends_with("_kg") {
+        (1e8, "kg")
+    } else if name.ends_with("_m_s2") {
+        (100.0, "m/s²")
+    } else if name.ends_with("_m") {
+        (1e4, "m")
+    } else if name.ends_with("_n") {
+        (1e10, "N") // 10⁸ kg at 100 m/s²
+    } else {
+        (1e12, "")
+    }
+}
+
+/// `v` within [`magnitude_limit`] of `field`.
+pub(crate) fn within_limit(field: &str, v: f64) -> Result<(), ParamError> {
+    let (limit, unit) = magnitude_limit(field);
+    if v.abs() <= limit {
+        Ok(())
+    } else {
+        let unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
+        Err(ParamError::new(
+            field.to_string(),
+            format!("must be at most {limit:e}{unit} in magnitude, got {v}"),
+        ))
+    }
+}
+
 pub(crate) fn positive(field: &'static str, v: f64) -> Result<(), ParamError> {
     if v.is_finite() && v > 0.0 {
-        Ok(())
+        within_limit(field, v)
     } else {
         Err(ParamError::new(
             field,
@@ -231,7 +272,7 @@ pub(crate) fn positive(field: &'static str, v: f64) -> Result<(), ParamError> {
 
 pub(crate) fn non_negative(field: &'static str, v: f64) -> Result<(), ParamError> {
     if v.is_finite() && v >= 0.0 {
-        Ok(())
+        within_limit(field, v)
     } else {
         Err(ParamError::new(
             field,
@@ -242,7 +283,7 @@ pub(crate) fn non_negative(field: &'static str, v: f64) -> Result<(), ParamError
 
 pub(crate) fn finite(field: &'static str, v: f64) -> Result<(), ParamError> {
     if v.is_finite() {
-        Ok(())
+        within_limit(field, v)
     } else {
         Err(ParamError::new(
             field,

@@ -6,6 +6,7 @@
 
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 use serde::Deserialize;
 
@@ -13,7 +14,7 @@ use serde::Deserialize;
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct ServeArgs {
     /// A TOML file with any of: listen, db, zenoh_config, token, workers,
-    /// max_body_bytes.
+    /// max_body_bytes, header_read_timeout_s, max_connections.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// HTTP address [default: 127.0.0.1:8080].
@@ -40,6 +41,8 @@ struct FileConfig {
     token: Option<String>,
     workers: Option<usize>,
     max_body_bytes: Option<usize>,
+    header_read_timeout_s: Option<f64>,
+    max_connections: Option<usize>,
 }
 
 /// The resolved configuration.
@@ -52,12 +55,21 @@ pub struct ServeConfig {
     pub token: Option<String>,
     pub workers: usize,
     pub max_body_bytes: usize,
+    /// Time a client has to send a request's headers (serve/http.rs).
+    pub header_read_timeout: Duration,
+    /// HTTP connections served at once.
+    pub max_connections: usize,
 }
 
 pub const DEFAULT_LISTEN: &str = "127.0.0.1:8080";
 pub const DEFAULT_DB: &str = "cranetwin.db";
 /// Large enough for an hour of replayed motion at 10 Hz.
 pub const DEFAULT_MAX_BODY: usize = 8 * 1024 * 1024;
+/// hyper's own default once a timer is given.
+pub const DEFAULT_HEADER_READ_TIMEOUT_S: f64 = 30.0;
+/// Far more than dashboards and scripts open, far fewer than the
+/// process's descriptors (SQLite, Zenoh and the listener need some).
+pub const DEFAULT_MAX_CONNECTIONS: usize = 512;
 
 fn env(name: &str) -> Option<String> {
     std::env::var(name).ok().filter(|v| !v.is_empty())
@@ -114,6 +126,20 @@ impl ServeConfig {
                 return Err("the bearer token must have at least 16 characters".into());
             }
         }
+        let header_read_timeout_s = file
+            .header_read_timeout_s
+            .unwrap_or(DEFAULT_HEADER_READ_TIMEOUT_S);
+        if !(header_read_timeout_s.is_finite() && (0.1..=3600.0).contains(&header_read_timeout_s)) {
+            return Err(format!(
+                "header_read_timeout_s must be 0.1 to 3600 s, got {header_read_timeout_s}"
+            ));
+        }
+        let max_connections = file.max_connections.unwrap_or(DEFAULT_MAX_CONNECTIONS);
+        if !(1..=65_536).contains(&max_connections) {
+            return Err(format!(
+                "max_connections must be 1 to 65536, got {max_connections}"
+            ));
+        }
         Ok(ServeConfig {
             listen,
             db,
@@ -121,6 +147,8 @@ impl ServeConfig {
             token,
             workers,
             max_body_bytes: file.max_body_bytes.unwrap_or(DEFAULT_MAX_BODY),
+            header_read_timeout: Duration::from_secs_f64(header_read_timeout_s),
+            max_connections,
         })
     }
 }

@@ -29,6 +29,10 @@ pub enum ApiError {
     TooLarge(String),
     #[error("the service is shutting down")]
     Unavailable,
+    /// A shared resource is taken for now: worth retrying (503 with
+    /// `Retry-After`).
+    #[error("{0}")]
+    Busy(String),
     #[error("{0}")]
     MethodNotAllowed(String),
     #[error("{0}")]
@@ -58,7 +62,7 @@ impl ApiError {
             ApiError::Conflict(_) => StatusCode::CONFLICT,
             ApiError::Unauthorized => StatusCode::UNAUTHORIZED,
             ApiError::TooLarge(_) => StatusCode::PAYLOAD_TOO_LARGE,
-            ApiError::Unavailable => StatusCode::SERVICE_UNAVAILABLE,
+            ApiError::Unavailable | ApiError::Busy(_) => StatusCode::SERVICE_UNAVAILABLE,
             ApiError::MethodNotAllowed(_) => StatusCode::METHOD_NOT_ALLOWED,
             ApiError::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
         }
@@ -74,6 +78,7 @@ impl ApiError {
             ApiError::Unauthorized => ("unauthorized", None),
             ApiError::TooLarge(_) => ("too-large", None),
             ApiError::Unavailable => ("unavailable", None),
+            ApiError::Busy(_) => ("busy", None),
             ApiError::MethodNotAllowed(_) => ("method-not-allowed", None),
             ApiError::Internal(_) => ("internal", None),
         };
@@ -102,12 +107,17 @@ impl From<StoreError> for ApiError {
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         let status = self.status();
+        let busy = matches!(self, ApiError::Busy(_));
         let body = serde_json::to_vec(&self.problem()).unwrap_or_default();
         let mut r = (status, body).into_response();
         r.headers_mut().insert(
             header::CONTENT_TYPE,
             HeaderValue::from_static("application/problem+json"),
         );
+        if busy {
+            r.headers_mut()
+                .insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
+        }
         if status == StatusCode::UNAUTHORIZED {
             r.headers_mut()
                 .insert(header::WWW_AUTHENTICATE, HeaderValue::from_static("Bearer"));

@@ -8,6 +8,7 @@
 pub mod bus;
 pub mod config;
 pub mod error;
+pub mod http;
 pub mod plan;
 pub mod priority;
 pub mod recorded;
@@ -16,7 +17,6 @@ pub mod routes;
 pub mod scheduler;
 pub mod sensor;
 
-use std::future::IntoFuture;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
@@ -46,6 +46,8 @@ pub struct AppState {
     pub stopping: AtomicBool,
     /// Set once the runs are stopped: HTTP drains, SSE streams end.
     pub shutdown: tokio::sync::watch::Sender<bool>,
+    /// Values that trajectory answers in flight may hold, all together.
+    pub fetch_budget: Arc<tokio::sync::Semaphore>,
 }
 
 /// How long a stopping service waits for HTTP requests in flight.
@@ -117,6 +119,7 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
         started: Instant::now(),
         stopping: AtomicBool::new(false),
         shutdown: tokio::sync::watch::channel(false).0,
+        fetch_budget: Arc::new(tokio::sync::Semaphore::new(routes::FETCH_BUDGET_VALUES)),
     });
     let lifecycle = tokio::spawn(lifecycle(state.clone(), ended_rx));
     // The line tests and scripts wait for.
@@ -126,11 +129,12 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
         state.config.workers
     );
     let app = routes::router(state.clone());
-    let mut http_stop = state.shutdown.subscribe();
-    let server = axum::serve(listener, app).with_graceful_shutdown(async move {
-        let _ = http_stop.wait_for(|stop| *stop).await;
-    });
-    let mut server = std::pin::pin!(server.into_future());
+    let limits = http::Limits {
+        header_read_timeout: state.config.header_read_timeout,
+        max_connections: state.config.max_connections,
+    };
+    let server = http::serve(listener, app, limits, state.shutdown.subscribe());
+    let mut server = std::pin::pin!(server);
     let ended_early = tokio::select! {
         r = &mut server => Some(r),
         _ = shutdown_signal() => None,
@@ -145,7 +149,7 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
     // Then HTTP: the SSE streams end, requests in flight get a few seconds.
     let _ = state.shutdown.send(true);
     match ended_early {
-        Some(r) => r?,
+        Some(()) => {}
         None => {
             if tokio::time::timeout(HTTP_DRAIN, &mut server).await.is_err() {
                 eprintln!(

@@ -58,6 +58,10 @@ pub struct TwinInner {
     /// Set by a DELETE while it removes the twin from the store: no
     /// transfer starts on it meanwhile.
     pub deleting: bool,
+    /// Set by a PATCH while it stores the twin's new document: no
+    /// transfer, deletion or other change starts meanwhile, so what the
+    /// store holds and what the twin runs are the same.
+    pub changing: bool,
 }
 
 /// One twin.
@@ -113,6 +117,7 @@ impl TwinEntry {
                 sensor,
                 decoded: Vec::new(),
                 deleting: false,
+                changing: false,
             }),
             live,
             latest: [const { AtomicU64::new(NO_SAMPLE) }; 3],

@@ -8,6 +8,7 @@ mod dashboard;
 mod extract;
 mod openapi;
 mod runs;
+mod streamed;
 mod system;
 mod twins;
 
@@ -22,6 +23,7 @@ use axum::Router;
 
 pub use extract::{ApiJson, ApiQuery};
 pub use openapi::openapi_json;
+pub(crate) use runs::FETCH_BUDGET_VALUES;
 
 use super::error::ApiError;
 use super::AppState;

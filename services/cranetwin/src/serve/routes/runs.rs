@@ -2,6 +2,7 @@
 //! metrics; cancellation; its trajectory as JSON or CSV; scenario runs
 //! without a standing twin.
 
+use std::io;
 use std::sync::Arc;
 
 use axum::extract::{Path, State};
@@ -12,9 +13,10 @@ use cranetwin_api::rest::{
     Pace, Problem, Run, RunAccepted, RunList, RunStatus, SimulationRequest, Trajectory,
 };
 use cranetwin_twin::metrics::MetricsAccumulator;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use utoipa::IntoParams;
 
+use super::streamed::streamed;
 use super::{ApiJson, ApiQuery, AppStateRef};
 use crate::serve::error::ApiError;
 use crate::serve::plan::MAX_RUN_S;
@@ -261,8 +263,15 @@ pub async fn cancel(
     }
 }
 
-/// Most values a trajectory response may hold without decimation.
+/// Most values (rows × channels) one trajectory response may hold.
 const MAX_VALUES: u64 = 20_000_000;
+/// Values that the trajectory responses being answered may hold together
+/// (as f64, 320 MB; their text streams out in pieces). A fetch waits up
+/// to [`FETCH_WAIT`] for its share, then is answered 503 with
+/// `Retry-After`: a burst of large fetches queues instead of taking the
+/// service's memory.
+pub(crate) const FETCH_BUDGET_VALUES: usize = 2 * MAX_VALUES as usize;
+const FETCH_WAIT: std::time::Duration = std::time::Duration::from_secs(10);
 const MAX_POINTS: usize = 200_000;
 
 #[derive(Debug, Deserialize, IntoParams)]
@@ -285,7 +294,8 @@ pub struct TrajectoryQuery {
 /// A run's samples: time window, channels, decimation, JSON or CSV.
 #[utoipa::path(get, path = "/api/v1/runs/{id}/trajectory", tag = "runs", params(("id" = String, Path, description = "run id"), TrajectoryQuery),
     responses((status = 200, body = Trajectory), (status = 200, content_type = "text/csv", description = "format=csv"),
-        (status = 404, body = Problem), (status = 413, body = Problem), (status = 422, body = Problem)))]
+        (status = 404, body = Problem), (status = 413, body = Problem), (status = 422, body = Problem),
+        (status = 503, body = Problem, description = "Other trajectory fetches hold the memory that fetches may use together; retry after `Retry-After` seconds.")))]
 pub async fn trajectory(
     State(state): State<AppStateRef>,
     Path(id): Path<String>,
@@ -319,35 +329,46 @@ pub async fn trajectory(
     if state.registry.run(&id).is_some() {
         state.writer.flush().await?;
     }
-    let rec = state.store.get_run(&id).await?;
     let channels: Option<Vec<String>> = q.channels.as_ref().map(|c| {
         c.split(',')
             .map(|s| s.trim().to_string())
             .filter(|s| !s.is_empty())
             .collect()
     });
-    if q.max_points.is_none() {
-        let width = channels
-            .as_ref()
-            .map(|c| c.len() + 1)
-            .unwrap_or(rec.columns.len()) as u64;
-        let span = rec.simulated_s.max(1e-9);
-        let window = q.to.unwrap_or(span).min(span) - q.from.unwrap_or(0.0).max(0.0);
-        let rows = (rec.sample_count as f64 * (window / span).clamp(0.0, 1.0)).ceil() as u64;
-        if rows * width > MAX_VALUES {
-            return Err(ApiError::TooLarge(format!(
-                "about {rows} samples of {width} channels; ask for max_points, fewer channels or a shorter window (limit {MAX_VALUES} values)"
-            )));
-        }
+    let plan = state
+        .store
+        .plan_trajectory(&id, q.from, q.to, channels.as_deref(), q.max_points)
+        .await?;
+    if plan.values() as u64 > MAX_VALUES {
+        return Err(ApiError::TooLarge(format!(
+            "{} samples of {} channels; ask for max_points, fewer channels or a shorter window (limit {MAX_VALUES} values)",
+            plan.rows(),
+            plan.columns().len()
+        )));
     }
+    // Its share of the memory all fetches may hold, kept until the body
+    // is written out.
+    let permits = u32::try_from(plan.values().max(1)).unwrap_or(u32::MAX);
+    let share = tokio::time::timeout(
+        FETCH_WAIT,
+        state.fetch_budget.clone().acquire_many_owned(permits),
+    )
+    .await
+    .map_err(|_| {
+        ApiError::Busy(format!(
+            "other trajectory fetches hold the {FETCH_BUDGET_VALUES} values that fetches may hold at once; retry"
+        ))
+    })?
+    .map_err(|_| ApiError::Unavailable)?;
     let t = state
         .store
         .trajectory(&id, q.from, q.to, channels.as_deref(), q.max_points)
         .await?;
     if csv {
-        let mut body = Vec::with_capacity(t.data.len() * 12);
-        t.write_csv(&mut body)
-            .map_err(|e| ApiError::Internal(e.to_string()))?;
+        let body = streamed(move |w| {
+            let _share = share;
+            t.write_csv(w)
+        });
         let name = format!("attachment; filename=\"run-{id}.csv\"");
         return Ok((
             [
@@ -358,14 +379,20 @@ pub async fn trajectory(
         )
             .into_response());
     }
-    let doc = Trajectory {
-        run_id: id,
-        rows: t.rows().map(|r| r.to_vec()).collect(),
-        columns: t.columns,
-        total_in_window: t.total_in_window as u64,
-        decimated: t.decimated,
-    };
-    Ok(Json(doc).into_response())
+    let body = streamed(move |w| {
+        let _share = share;
+        serde_json::to_writer(w, &TrajectoryBody { run_id: &id, t: &t }).map_err(io::Error::from)
+    });
+    Ok(([(header::CONTENT_TYPE, "application/json")], body).into_response())
+}
+
+/// The JSON of [`Trajectory`] written from the store's rows as they are
+/// (no nested vectors built).
+#[derive(Serialize)]
+struct TrajectoryBody<'a> {
+    run_id: &'a str,
+    #[serde(flatten)]
+    t: &'a store::Trajectory,
 }
 
 /// Run a scenario file without a standing twin (what-if studies, CI).

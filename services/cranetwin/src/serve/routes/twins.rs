@@ -166,10 +166,18 @@ pub async fn update(
         ));
     }
     let (spec, q) = {
-        let i = twin.lock();
+        let mut i = twin.lock();
+        if i.deleting {
+            return Err(ApiError::not_found("twin", &id));
+        }
         if i.state == TwinState::Running {
             return Err(ApiError::Conflict(format!(
                 "twin {id} is running a transfer; cancel it or wait"
+            )));
+        }
+        if i.changing {
+            return Err(ApiError::Conflict(format!(
+                "twin {id} is being changed by another request"
             )));
         }
         let mut spec = i.spec.clone();
@@ -193,11 +201,15 @@ pub async fn update(
         if let Some(p) = &u.planning {
             spec.planning = p.clone();
         }
+        i.changing = true;
         (
             spec,
             u.current_q.clone().unwrap_or_else(|| i.current_q.clone()),
         )
     };
+    // From here the twin is this request's until the guard goes, on every
+    // path out.
+    let _changing = Changing(&twin);
     plan::validate_twin(&spec, &q).map_err(|e| match e {
         ApiError::Invalid { field, reason }
             if field.starts_with("initial_q") && u.current_q.is_some() =>
@@ -209,43 +221,29 @@ pub async fn update(
         }
         other => other,
     })?;
+    let old_motion = twin.lock().spec.motion.clone();
+    let new_sensor = if spec.motion != old_motion {
+        // A new source: a new stream to decode and estimate on.
+        Some(
+            crate::serve::sensor::SensorPipeline::for_source(&spec.motion)
+                .map_err(|(field, reason)| ApiError::invalid(field, reason))?,
+        )
+    } else {
+        None
+    };
     // A new motion source is subscribed before anything changes: a key
     // the bus refuses leaves the twin, its document and the store as they
     // were (validation has already refused malformed keys).
     let motion_changed = u.motion.is_some();
-    let old_motion = twin.lock().spec.motion.clone();
     if motion_changed {
         state
             .bus
             .attach_for(&twin, &spec.motion)
             .map_err(ApiError::Internal)?;
     }
-    {
-        let mut i = twin.lock();
-        if i.state == TwinState::Running {
-            drop(i);
-            if motion_changed {
-                // Back to the source the twin keeps.
-                let _ = state.bus.attach_for(&twin, &old_motion);
-            }
-            return Err(ApiError::Conflict(format!(
-                "twin {id} started a transfer meanwhile"
-            )));
-        }
-        if i.spec.motion != spec.motion {
-            // A new source: a new stream to decode and estimate on.
-            i.sensor = crate::serve::sensor::SensorPipeline::for_source(&spec.motion)
-                .map_err(|(field, reason)| ApiError::invalid(field, reason))?;
-            i.feed_newest_s = None;
-            i.recent.clear();
-        }
-        i.spec = spec.clone();
-        i.current_q = q.clone();
-        i.state = TwinState::Idle;
-        i.fault_reason = None;
-        i.updated_at_ms = now_ms();
-    }
-    state
+    // The store first: a change it does not keep is not made (a restart
+    // would bring back what the store holds).
+    let stored = state
         .store
         .update_twin(
             &id,
@@ -256,8 +254,37 @@ pub async fn update(
                 ..Default::default()
             },
         )
-        .await?;
+        .await;
+    if let Err(e) = stored {
+        if motion_changed {
+            // Back to the source the twin keeps.
+            let _ = state.bus.attach_for(&twin, &old_motion);
+        }
+        return Err(e.into());
+    }
+    {
+        let mut i = twin.lock();
+        if let Some(sensor) = new_sensor {
+            i.sensor = sensor;
+            i.feed_newest_s = None;
+            i.recent.clear();
+        }
+        i.spec = spec;
+        i.current_q = q;
+        i.state = TwinState::Idle;
+        i.fault_reason = None;
+        i.updated_at_ms = now_ms();
+    }
     Ok(Json(twin.document()))
+}
+
+/// Clears a twin's `changing` mark when a PATCH is done with it.
+struct Changing<'a>(&'a Arc<TwinEntry>);
+
+impl Drop for Changing<'_> {
+    fn drop(&mut self) {
+        self.0.lock().changing = false;
+    }
 }
 
 /// Delete a twin that is not running. Its runs stay (without the twin).
@@ -280,6 +307,9 @@ pub async fn delete(
         }
         if i.deleting {
             return Err(ApiError::Conflict(format!("twin {id} is being deleted")));
+        }
+        if i.changing {
+            return Err(ApiError::Conflict(format!("twin {id} is being changed")));
         }
         i.deleting = true;
     }
@@ -349,6 +379,11 @@ fn launch(
     let mut i = twin.lock();
     if i.deleting {
         return Err(ApiError::not_found("twin", id));
+    }
+    if i.changing {
+        return Err(ApiError::Conflict(format!(
+            "twin {id} is being changed; retry once the change is answered"
+        )));
     }
     match i.state {
         TwinState::Running => {

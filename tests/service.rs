@@ -693,9 +693,10 @@ fn values_that_could_never_run_are_refused_when_given() {
 /// A client that opens a connection and says nothing, or sends its
 /// headers a few bytes at a time, is closed once the header-read timeout
 /// has passed; connections beyond `max_connections` wait (in the kernel's
-/// backlog) until one is free, and are then served.
+/// backlog) until one is free, and are then served. Simulations beyond
+/// `max_simulations` are `503` until one has ended.
 #[test]
-fn silent_or_trickling_clients_are_closed_and_connections_capped() {
+fn slow_clients_connections_and_simulations_are_bounded() {
     let dir = Scratch::new("slow-clients");
     let db = dir.0.join("cranetwin.db");
     let svc = Service::start_with(
@@ -703,7 +704,7 @@ fn silent_or_trickling_clients_are_closed_and_connections_capped() {
         &db,
         free_port(),
         None,
-        Some("header_read_timeout_s = 1.0\nmax_connections = 3\n"),
+        Some("header_read_timeout_s = 1.0\nmax_connections = 3\nmax_simulations = 1\n"),
     );
     let addr = svc.base.trim_start_matches("http://").to_string();
     let t0 = Instant::now();
@@ -759,6 +760,29 @@ fn silent_or_trickling_clients_are_closed_and_connections_capped() {
     assert!(reply.ends_with("ok\n"), "{reply}");
     // Requests that send their headers at once are not affected.
     assert_eq!(svc.get("/readyz").status, 200);
+
+    // One simulation at a time here.
+    let mut sim = example(&checked_in_openapi(), "SimulationRequest");
+    sim["scenario"]["duration_s"] = json!(3000.0);
+    sim["scenario"]["step_s"] = json!(0.001);
+    sim["pace"] = json!("fast");
+    let r = svc.post("/api/v1/simulations", &sim);
+    assert_eq!(r.status, 202, "{}", r.text);
+    let first = r.json()["run_id"].as_str().unwrap().to_string();
+    let r = svc.post("/api/v1/simulations", &sim);
+    assert_eq!(r.status, 503, "{}", r.text);
+    assert_eq!(r.content_type, "application/problem+json");
+    assert!(r.text.contains("max_simulations"), "{}", r.text);
+    let r = svc.post(&format!("/api/v1/runs/{first}/cancel"), &json!({}));
+    assert_eq!(r.status, 202, "{}", r.text);
+    let done = svc.wait_run(&first, Duration::from_secs(30));
+    assert_eq!(done["status"], "cancelled", "{done}");
+    sim["scenario"]["duration_s"] = json!(1.0);
+    let r = svc.post("/api/v1/simulations", &sim);
+    assert_eq!(r.status, 202, "{}", r.text);
+    let next = r.json()["run_id"].as_str().unwrap().to_string();
+    let done = svc.wait_run(&next, Duration::from_secs(30));
+    assert_eq!(done["status"], "finished", "{done}");
 }
 
 /// A REST batch is judged sample by sample: a `null` (a value the sensor
@@ -1035,6 +1059,7 @@ fn zenoh_carries_telemetry_events_status_and_a_live_feed() {
         let reply = tokio::time::timeout(Duration::from_secs(5), replies.recv_async()).await.unwrap().unwrap();
         let answer = reply.result().unwrap();
         assert_eq!(answer.key_expr().as_str(), doc["keys"]["status"].as_str().unwrap());
+        assert_eq!(answer.encoding(), &zenoh::bytes::Encoding::APPLICATION_JSON);
         let status: Value = serde_json::from_slice(&answer.payload().to_bytes()).unwrap();
         assert_eq!(status["id"], twin);
         assert_eq!(status["state"], "idle");
@@ -1061,6 +1086,7 @@ fn zenoh_carries_telemetry_events_status_and_a_live_feed() {
         let until = Instant::now() + Duration::from_millis(1200);
         while Instant::now() < until {
             if let Ok(Ok(s)) = tokio::time::timeout(Duration::from_millis(200), state_sub.recv_async()).await {
+                assert_eq!(s.encoding(), &zenoh::bytes::Encoding::APPLICATION_JSON);
                 states.push(serde_json::from_slice::<Value>(&s.payload().to_bytes()).unwrap());
             }
         }
@@ -1074,6 +1100,7 @@ fn zenoh_carries_telemetry_events_status_and_a_live_feed() {
         assert_eq!(done["status"], "finished", "{done}");
         let mut events = Vec::new();
         while let Ok(Ok(e)) = tokio::time::timeout(Duration::from_millis(500), events_sub.recv_async()).await {
+            assert_eq!(e.encoding(), &zenoh::bytes::Encoding::APPLICATION_JSON);
             events.push(serde_json::from_slice::<Value>(&e.payload().to_bytes()).unwrap()["event"].as_str().unwrap().to_string());
         }
         assert_eq!(events, ["started", "finished"]);

@@ -10,6 +10,7 @@ use std::sync::{Arc, Mutex};
 use cranetwin_api::bus;
 use cranetwin_api::rest::MotionSource;
 use tokio::sync::mpsc;
+use zenoh::bytes::Encoding;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::query::Queryable;
 use zenoh::{Session, Wait};
@@ -105,7 +106,10 @@ impl Bus {
             .declare_queryable(status_key)
             .callback(move |query| {
                 let doc = serde_json::to_vec(&answering.document()).unwrap_or_default();
-                let _ = query.reply(reply_key.as_str(), doc).wait();
+                let _ = query
+                    .reply(reply_key.as_str(), doc)
+                    .encoding(Encoding::APPLICATION_JSON)
+                    .wait();
             })
             .wait()
             .map_err(|e| format!("zenoh queryable: {e}"))?;
@@ -179,7 +183,12 @@ async fn put(
     payload: Arc<str>,
 ) {
     if !publishers.contains_key(&key) {
-        match session.declare_publisher(key.to_string()).await {
+        // Every message the service publishes is one JSON object.
+        match session
+            .declare_publisher(key.to_string())
+            .encoding(Encoding::APPLICATION_JSON)
+            .await
+        {
             Ok(p) => {
                 publishers.insert(key.clone(), p);
             }

@@ -14,7 +14,8 @@ use serde::Deserialize;
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct ServeArgs {
     /// A TOML file with any of: listen, db, zenoh_config, token, workers,
-    /// max_body_bytes, header_read_timeout_s, max_connections.
+    /// max_body_bytes, header_read_timeout_s, max_connections,
+    /// max_simulations.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// HTTP address [default: 127.0.0.1:8080].
@@ -43,6 +44,7 @@ struct FileConfig {
     max_body_bytes: Option<usize>,
     header_read_timeout_s: Option<f64>,
     max_connections: Option<usize>,
+    max_simulations: Option<usize>,
 }
 
 /// The resolved configuration.
@@ -59,6 +61,8 @@ pub struct ServeConfig {
     pub header_read_timeout: Duration,
     /// HTTP connections served at once.
     pub max_connections: usize,
+    /// Simulations (`POST /api/v1/simulations`) running at once.
+    pub max_simulations: usize,
 }
 
 pub const DEFAULT_LISTEN: &str = "127.0.0.1:8080";
@@ -70,6 +74,10 @@ pub const DEFAULT_HEADER_READ_TIMEOUT_S: f64 = 30.0;
 /// Far more than dashboards and scripts open, far fewer than the
 /// process's descriptors (SQLite, Zenoh and the listener need some).
 pub const DEFAULT_MAX_CONNECTIONS: usize = 512;
+/// Simulations share the workers with the twins' paced runs (which go
+/// first): this many at once each still get a useful slice of two cores,
+/// and a script that posts in a loop cannot queue work without end.
+pub const DEFAULT_MAX_SIMULATIONS: usize = 64;
 
 fn env(name: &str) -> Option<String> {
     std::env::var(name).ok().filter(|v| !v.is_empty())
@@ -140,6 +148,12 @@ impl ServeConfig {
                 "max_connections must be 1 to 65536, got {max_connections}"
             ));
         }
+        let max_simulations = file.max_simulations.unwrap_or(DEFAULT_MAX_SIMULATIONS);
+        if !(1..=4096).contains(&max_simulations) {
+            return Err(format!(
+                "max_simulations must be 1 to 4096, got {max_simulations}"
+            ));
+        }
         Ok(ServeConfig {
             listen,
             db,
@@ -149,6 +163,7 @@ impl ServeConfig {
             max_body_bytes: file.max_body_bytes.unwrap_or(DEFAULT_MAX_BODY),
             header_read_timeout: Duration::from_secs_f64(header_read_timeout_s),
             max_connections,
+            max_simulations,
         })
     }
 }

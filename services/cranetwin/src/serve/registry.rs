@@ -438,6 +438,18 @@ impl Registry {
             .insert(r.id.clone(), r);
     }
 
+    /// Registers a simulation (a run without a twin) unless `max` of them
+    /// are running already; then returns how many are.
+    pub fn insert_simulation(&self, r: Arc<ActiveRun>, max: usize) -> Result<(), usize> {
+        let mut runs = self.runs.write().unwrap_or_else(|p| p.into_inner());
+        let running = runs.values().filter(|r| r.twin_id.is_none()).count();
+        if running >= max {
+            return Err(running);
+        }
+        runs.insert(r.id.clone(), r);
+        Ok(())
+    }
+
     pub fn remove_run(&self, id: &str) {
         self.runs
             .write()

@@ -118,6 +118,11 @@ struct WindowStats {
     max_lag: f64,
     max_stale: f64,
     batches: u64,
+    /// Of `batches`, those that ended late: published with them. Counted
+    /// at once, they ran ahead of the batches of an overloaded worker
+    /// (which publishes seldom), and a bench window could read 1.26 late
+    /// batches per batch.
+    late: u64,
     steps: u64,
 }
 
@@ -130,6 +135,7 @@ impl WindowStats {
         st.max_lag_ns[slot].store((self.max_lag * 1e9) as u64, Ordering::Relaxed);
         st.max_stale_ns[slot].store((self.max_stale * 1e9) as u64, Ordering::Relaxed);
         st.paced_batches.fetch_add(self.batches, Ordering::Relaxed);
+        st.late_batches.fetch_add(self.late, Ordering::Relaxed);
         st.steps.fetch_add(self.steps, Ordering::Relaxed);
         *self = WindowStats::default();
     }
@@ -482,7 +488,7 @@ fn advance(job: &mut Job, sinks: &Sinks, w: &mut WindowStats, fast_slice: Durati
                 w.max_lag = w.max_lag.max(lag);
                 w.batches += 1;
                 if lag > job.control_period_s {
-                    sinks.stats.late_batches.fetch_add(1, Ordering::Relaxed);
+                    w.late += 1;
                 }
             }
         }

@@ -397,7 +397,8 @@ struct TrajectoryBody<'a> {
 
 /// Run a scenario file without a standing twin (what-if studies, CI).
 #[utoipa::path(post, path = "/api/v1/simulations", tag = "runs", request_body = SimulationRequest,
-    responses((status = 202, body = RunAccepted), (status = 400, body = Problem), (status = 422, body = Problem)))]
+    responses((status = 202, body = RunAccepted), (status = 400, body = Problem), (status = 422, body = Problem),
+        (status = 503, body = Problem, description = "As many simulations as the service takes at once are running (`max_simulations`), or it is shutting down; retry after `Retry-After` seconds.")))]
 pub async fn simulate(
     State(state): State<AppStateRef>,
     ApiJson(req): ApiJson<SimulationRequest>,
@@ -416,7 +417,15 @@ pub async fn simulate(
     })?;
     let run_id = new_id();
     let (run, acc) = prepare(&run_id, None, "simulation", req.pace, s, stepper.as_ref());
-    state.writer.run_started(NewRun {
+    state
+        .registry
+        .insert_simulation(run.clone(), state.config.max_simulations)
+        .map_err(|n| {
+            ApiError::Busy(format!(
+                "{n} simulations are running, the service's limit (max_simulations); retry when one has ended"
+            ))
+        })?;
+    let started = state.writer.run_started(NewRun {
         id: run_id.clone(),
         twin_id: None,
         kind: RunKind::Simulation,
@@ -424,8 +433,11 @@ pub async fn simulate(
         seed: s.seed(),
         columns: run.columns.clone(),
         status: store::RunStatus::Running,
-    })?;
-    state.registry.insert_run(run.clone());
+    });
+    if let Err(e) = started {
+        state.registry.remove_run(&run_id);
+        return Err(e.into());
+    }
     let job = Job::new(
         run,
         None,

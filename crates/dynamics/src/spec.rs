@@ -505,6 +505,7 @@ mod tests {
                     let e = set(1e300).unwrap_err();
                     assert_eq!(e.field, format!("params.{field}"), "{kind}");
                     assert!(e.reason.contains("at most"), "{kind} {field}: {}", e.reason);
+                    assert!(e.reason.ends_with("got 1e300"), "{}", e.reason);
                     let (limit, _) = magnitude_limit(&field);
                     assert!(limit >= 100.0, "{field}");
                     // Geometry may tie one length to another (a rope

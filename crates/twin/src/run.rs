@@ -382,7 +382,7 @@ where
                     };
                     return Err(BuildError::new(
                         format!("{field}[{i}]"),
-                        format!("{} = {v} is beyond {limit:e} {unit} in magnitude", c.name),
+                        format!("{} = {v:?} is beyond {limit:e} {unit} in magnitude", c.name),
                     )
                     .into());
                 }

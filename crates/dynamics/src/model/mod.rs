@@ -254,7 +254,7 @@ pub(crate) fn within_limit(field: &str, v: f64) -> Result<(), ParamError> {
         };
         Err(ParamError::new(
             field.to_string(),
-            format!("must be at most {limit:e}{unit} in magnitude, got {v}"),
+            format!("must be at most {limit:e}{unit} in magnitude, got {v:?}"),
         ))
     }
 }

@@ -208,8 +208,26 @@ pub async fn update(
         )
     };
     // From here the twin is this request's until the guard goes, on every
-    // path out.
-    let _changing = Changing(&twin);
+    // path out. The rest runs to its end even if the client goes away
+    // meanwhile (hyper drops a request's future with its connection): the
+    // store and the twin change together or not at all.
+    let changing = Changing(twin.clone());
+    tokio::spawn(async move { change(&state, changing, &id, u, spec, q).await })
+        .await
+        .map_err(|e| ApiError::Internal(format!("the change of the twin failed: {e}")))?
+}
+
+/// The part of a PATCH after the twin is marked `changing`: validate,
+/// subscribe a new source, store, then change the twin in memory.
+async fn change(
+    state: &AppStateRef,
+    changing: Changing,
+    id: &str,
+    u: TwinUpdate,
+    spec: TwinCreate,
+    q: Vec<f64>,
+) -> Result<Json<Twin>, ApiError> {
+    let twin = &changing.0;
     plan::validate_twin(&spec, &q).map_err(|e| match e {
         ApiError::Invalid { field, reason }
             if field.starts_with("initial_q") && u.current_q.is_some() =>
@@ -238,7 +256,7 @@ pub async fn update(
     if motion_changed {
         state
             .bus
-            .attach_for(&twin, &spec.motion)
+            .attach_for(twin, &spec.motion)
             .map_err(ApiError::Internal)?;
     }
     // The store first: a change it does not keep is not made (a restart
@@ -246,7 +264,7 @@ pub async fn update(
     let stored = state
         .store
         .update_twin(
-            &id,
+            id,
             &store::TwinUpdate {
                 name: u.name.clone(),
                 spec_json: Some(stored_json(&spec, &q)),
@@ -258,7 +276,7 @@ pub async fn update(
     if let Err(e) = stored {
         if motion_changed {
             // Back to the source the twin keeps.
-            let _ = state.bus.attach_for(&twin, &old_motion);
+            let _ = state.bus.attach_for(twin, &old_motion);
         }
         return Err(e.into());
     }
@@ -279,9 +297,9 @@ pub async fn update(
 }
 
 /// Clears a twin's `changing` mark when a PATCH is done with it.
-struct Changing<'a>(&'a Arc<TwinEntry>);
+struct Changing(Arc<TwinEntry>);
 
-impl Drop for Changing<'_> {
+impl Drop for Changing {
     fn drop(&mut self) {
         self.0.lock().changing = false;
     }

@@ -370,16 +370,12 @@ where
             .check_state(0.0, &state.q, &state.qd)
             .map_err(|e| BuildError::new("initial", e.to_string()))?;
         for (i, c) in M::COORDINATES.iter().enumerate() {
+            let rate_unit = format!("{}/s", c.unit);
             for (field, v, limit, unit) in [
                 ("initial.q", state.q[i], MAX_INITIAL_Q, c.unit),
-                ("initial.q_dot", state.qd[i], MAX_INITIAL_Q_DOT, ""),
+                ("initial.q_dot", state.qd[i], MAX_INITIAL_Q_DOT, &rate_unit),
             ] {
                 if v.abs() > limit {
-                    let unit = if unit.is_empty() {
-                        format!("{}/s", c.unit)
-                    } else {
-                        unit.to_string()
-                    };
                     return Err(BuildError::new(
                         format!("{field}[{i}]"),
                         format!("{} = {v:?} is beyond {limit:e} {unit} in magnitude", c.name),

@@ -113,8 +113,8 @@ impl Serialize for Trajectory {
 }
 
 /// How a window bound is widened: a row recorded at `k · h` is found by
-/// a bound the client computed as the same time another way (`0.3` for
-/// `300 · 0.001 = 0.30000000000000004`). One part in 10⁹ of the time,
+/// a bound the client computed as the same time another way (`0.009` for
+/// `9 · 0.001 = 0.009000000000000001`). One part in 10⁹ of the time,
 /// and at least 1 ns: always under 1 % of a step (steps ≥ 10 µs, runs ≤
 /// 10⁷ steps), so it never takes in a neighbouring row.
 fn bound_slack(t: f64) -> f64 {
@@ -367,7 +367,7 @@ impl TrajectoryPlan {
         Trajectory {
             columns: self.columns.clone(),
             data,
-            decimated: self.stride.k > 1 || self.stride.only_last,
+            decimated: self.stride.decimates(),
             total_in_window: self.stride.n,
         }
     }
@@ -438,6 +438,11 @@ impl Stride {
                 only_last: false,
             },
         }
+    }
+
+    /// Whether rows of the window are left out.
+    fn decimates(&self) -> bool {
+        self.k > 1 || self.only_last
     }
 
     fn keeps(&self, i: usize) -> bool {

@@ -360,6 +360,11 @@ pub async fn trajectory(
         ))
     })?
     .map_err(|_| ApiError::Unavailable)?;
+    // The store plans the window again, in the read transaction that
+    // copies it: the plan above sized the share, but waiting for the share
+    // inside that transaction would hold a pooled connection and the
+    // run's snapshot for up to FETCH_WAIT. Planning reads the index and at
+    // most the two chunks at the window's edges.
     let t = state
         .store
         .trajectory(&id, q.from, q.to, channels.as_deref(), q.max_points)

@@ -533,6 +533,117 @@ fn bad_input_is_refused_named_and_changes_nothing() {
 
 /// What a fresh pair of eyes found refused too late, too loosely or not
 /// as problem+json: each is refused at once, named, and changes nothing.
+/// Another process (here python's sqlite3, as an operator's shell or a
+/// backup would) holds the database's write lock for longer than the
+/// service's busy timeout: every change is `503` with `Retry-After` and
+/// changes nothing, reads go on, and the same requests succeed once the
+/// lock is gone.
+#[test]
+fn a_database_locked_by_another_process_is_busy_and_changes_nothing() {
+    let (_dir, svc) = start("locked");
+    let twin = create_twin(&svc, &gantry_twin(json!({"kind": "still"})));
+    let before = svc.get(&format!("/api/v1/twins/{twin}")).json();
+    let mut locker = std::process::Command::new("python3")
+        .arg("-c")
+        .arg(
+            "import sqlite3, sys\n\
+             c = sqlite3.connect(sys.argv[1], isolation_level=None)\n\
+             c.execute('BEGIN IMMEDIATE')\n\
+             print('locked', flush=True)\n\
+             sys.stdin.read()\n\
+             c.execute('ROLLBACK')\n",
+        )
+        .arg(&svc.db)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("python3");
+    let mut line = String::new();
+    BufReader::new(locker.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    assert_eq!(line.trim(), "locked");
+
+    let transfer = json!({"target": {"y": 2.0}, "planner": {"kind": "smooth_step", "duration_s": 1.0}, "settle_s": 0.5});
+    // Each waits out the busy timeout (5 s) before it is refused.
+    let patched = svc.send(
+        "PATCH",
+        &format!("/api/v1/twins/{twin}"),
+        &json!({"name": "renamed"}).to_string(),
+    );
+    let started = svc.post(&format!("/api/v1/twins/{twin}/transfers"), &transfer);
+    let created = svc.post("/api/v1/twins", &gantry_twin(json!({"kind": "still"})));
+    let simulation = example(&checked_in_openapi(), "SimulationRequest");
+    let simulated = svc.post("/api/v1/simulations", &simulation);
+    for (what, r) in [
+        ("PATCH", &patched),
+        ("transfer", &started),
+        ("create", &created),
+        ("simulation", &simulated),
+    ] {
+        assert_eq!(r.status, 503, "{what}: {}", r.text);
+        assert_eq!(r.content_type, "application/problem+json", "{what}");
+        assert_eq!(r.retry_after.as_deref(), Some("1"), "{what}");
+        let p = r.json();
+        assert!(
+            p["type"].as_str().unwrap().ends_with("/busy"),
+            "{what}: {p}"
+        );
+        assert!(
+            p["detail"].as_str().unwrap().contains("busy"),
+            "{what}: {p}"
+        );
+    }
+    // Nothing changed, and reading went on beside the lock.
+    let doc = svc.get(&format!("/api/v1/twins/{twin}")).json();
+    assert_eq!(doc, before);
+    assert_eq!(
+        svc.get("/api/v1/twins").json()["items"]
+            .as_array()
+            .unwrap()
+            .len(),
+        1
+    );
+    let runs = svc.get(&format!("/api/v1/twins/{twin}/runs")).json();
+    assert_eq!(runs["items"].as_array().unwrap().len(), 0, "{runs}");
+    assert_eq!(svc.get("/readyz").status, 200);
+    let metric = |name: &str| -> f64 {
+        let text = svc.get("/metrics").text;
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(&format!("{name} ")))
+            .unwrap_or_else(|| panic!("{name} in {text}"));
+        line.split_whitespace().nth(1).unwrap().parse().unwrap()
+    };
+    assert_eq!(metric("cranetwin_runs_started_total"), 0.0);
+    assert_eq!(metric("cranetwin_runs_active"), 0.0);
+
+    drop(locker.stdin.take());
+    assert!(locker.wait().unwrap().success());
+    let r = svc.send(
+        "PATCH",
+        &format!("/api/v1/twins/{twin}"),
+        &json!({"name": "renamed"}).to_string(),
+    );
+    assert_eq!(r.status, 200, "{}", r.text);
+    assert_eq!(r.json()["name"], "renamed");
+    let run = start_transfer(&svc, &twin, &transfer);
+    assert_eq!(
+        svc.wait_run(&run, Duration::from_secs(60))["status"],
+        "finished"
+    );
+    let r = svc.post("/api/v1/simulations", &simulation);
+    assert_eq!(r.status, 202, "{}", r.text);
+    let sim = r.json()["run_id"].as_str().unwrap().to_string();
+    assert_eq!(
+        svc.wait_run(&sim, Duration::from_secs(60))["status"],
+        "finished"
+    );
+    // The twin's only run is the one that was answered 202.
+    let runs = svc.get(&format!("/api/v1/twins/{twin}/runs")).json();
+    assert_eq!(runs["items"].as_array().unwrap().len(), 1, "{runs}");
+}
+
 #[test]
 fn values_that_could_never_run_are_refused_when_given() {
     let (_dir, svc) = start("never");

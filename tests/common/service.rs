@@ -53,6 +53,8 @@ pub struct Service {
 pub struct Reply {
     pub status: u16,
     pub content_type: String,
+    /// The `Retry-After` header, if any.
+    pub retry_after: Option<String>,
     pub text: String,
 }
 
@@ -176,6 +178,11 @@ impl Service {
             .and_then(|v| v.to_str().ok())
             .unwrap_or("")
             .to_string();
+        let retry_after = r
+            .headers()
+            .get("retry-after")
+            .and_then(|v| v.to_str().ok())
+            .map(str::to_string);
         let text = r
             .body_mut()
             .with_config()
@@ -185,6 +192,7 @@ impl Service {
         Reply {
             status,
             content_type,
+            retry_after,
             text,
         }
     }

@@ -1,7 +1,7 @@
 //! The one error type of the store. Each variant says which assumption
 //! broke, so the REST layer can map it to a status code without reading
 //! messages: `NotFound` → 404, `Conflict` → 409, `Invalid` → 400/422 naming
-//! the field, everything else → 500.
+//! the field, [`StoreError::is_busy`] → 503, everything else → 500.
 
 /// Why a store operation failed. Nothing that a caller passes in panics the
 /// store; bad input comes back as `Invalid` and changes nothing.
@@ -40,6 +40,22 @@ pub enum StoreError {
 }
 
 impl StoreError {
+    /// The database stayed locked by another writer for the whole busy
+    /// timeout (SQLite's `SQLITE_BUSY` or `SQLITE_LOCKED`, in any of their
+    /// extended forms), or no pooled connection came free in time: nothing
+    /// was written, and the same request may succeed later.
+    pub fn is_busy(&self) -> bool {
+        match self {
+            StoreError::Database(sqlx::Error::PoolTimedOut) => true,
+            StoreError::Database(sqlx::Error::Database(db)) => db
+                .code()
+                .and_then(|c| c.parse::<i64>().ok())
+                // The primary result code is the low byte of an extended one.
+                .is_some_and(|c| matches!(c & 0xff, 5 | 6)),
+            _ => false,
+        }
+    }
+
     pub(crate) fn invalid(field: &'static str, reason: impl Into<String>) -> Self {
         StoreError::Invalid {
             field,

@@ -283,6 +283,44 @@ mod tests {
         ));
     }
 
+    /// A second connection (another process, as far as SQLite can tell)
+    /// holds the write lock past the busy timeout: the update fails as
+    /// busy, the twin is as it was, and the same update succeeds once the
+    /// lock is gone.
+    #[tokio::test]
+    async fn a_write_locked_out_by_another_connection_is_busy_and_changes_nothing() {
+        use sqlx::Connection;
+        let db = TempDb::new("twin-busy");
+        let store = Store::open(db.path()).await.unwrap();
+        store.insert_twin(&new_twin("c1", "mv-a")).await.unwrap();
+        let before = store.get_twin("c1").await.unwrap();
+        let mut other =
+            sqlx::SqliteConnection::connect(&format!("sqlite://{}", db.path().display()))
+                .await
+                .unwrap();
+        sqlx::query("BEGIN IMMEDIATE")
+            .execute(&mut other)
+            .await
+            .unwrap();
+        let renamed = TwinUpdate {
+            name: Some("renamed".into()),
+            ..Default::default()
+        };
+        let err = store.update_twin("c1", &renamed).await.unwrap_err();
+        assert!(err.is_busy(), "{err}");
+        // Reads go on beside the lock (WAL).
+        assert_eq!(store.get_twin("c1").await.unwrap(), before);
+        sqlx::query("ROLLBACK").execute(&mut other).await.unwrap();
+        let after = store.update_twin("c1", &renamed).await.unwrap();
+        assert_eq!(after.name, "renamed");
+        // Other failures are not busy.
+        assert!(!store
+            .update_twin("missing", &renamed)
+            .await
+            .unwrap_err()
+            .is_busy());
+    }
+
     #[tokio::test]
     async fn bad_twin_input_is_refused_and_changes_nothing() {
         let db = TempDb::new("twin-bad");

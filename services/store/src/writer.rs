@@ -23,6 +23,14 @@
 //! [`WriterHandle::last_error`]); the rest of the batch commits. If the
 //! batch transaction itself fails, each run's part is retried in its own
 //! transaction, so one bad run cannot cost the others their samples.
+//!
+//! A database that another process keeps write-locked past the busy
+//! timeout (an operator's `sqlite3` shell in a transaction) is not a bad
+//! batch: the batch is kept, later messages join it, and it is tried again
+//! every [`COMMIT_INTERVAL`], for up to [`HOLD_WHILE_BUSY`]. A flush
+//! meanwhile answers the busy error, so a request that needed its write
+//! durable can say so, and [`WriterHandle::run_withdrawn`] takes back a
+//! run whose start its caller could not confirm.
 
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -42,6 +50,11 @@ use super::{NewRun, RunFinish, RunStatus, Store, StoreError, TwinState};
 /// The writer commits at most this often (plus on flush and shutdown).
 pub const COMMIT_INTERVAL: Duration = Duration::from_millis(250);
 
+/// How long a batch is kept while the database is busy (module docs);
+/// after that it is written run by run, and what still fails is lost.
+/// At 500 twins recording 20 rows a second this holds about 80 MB.
+pub const HOLD_WHILE_BUSY: Duration = Duration::from_secs(60);
+
 /// The writer task; see the module documentation.
 pub struct Writer {
     store: Store,
@@ -52,6 +65,9 @@ pub struct Writer {
     /// costs no lookup per commit. Dropped when a run finishes, and on any
     /// failed transaction (reloaded from the database next time).
     cursors: HashMap<String, RunCursor>,
+    /// Since when the pending batch has been kept because the database
+    /// was busy.
+    busy_since: Option<Instant>,
 }
 
 /// Cheap to clone; every clone talks to the same writer task.
@@ -131,6 +147,10 @@ enum Msg {
         fault_reason: Option<String>,
         at_ms: i64,
     },
+    RunWithdrawn {
+        run_id: String,
+        at_ms: i64,
+    },
     Flush(oneshot::Sender<Result<(), StoreError>>),
     Shutdown(oneshot::Sender<Result<(), StoreError>>),
 }
@@ -149,6 +169,7 @@ impl Writer {
             stats: stats.clone(),
             batch: Batch::default(),
             cursors: HashMap::new(),
+            busy_since: None,
         };
         tokio::spawn(writer.run());
         WriterHandle { tx, stats }
@@ -166,7 +187,7 @@ impl Writer {
                     biased;
                     _ = tokio::time::sleep_until(at) => {
                         let _ = self.commit().await;
-                        deadline = None;
+                        deadline = self.next_deadline();
                         continue;
                     }
                     msg = self.rx.recv() => msg,
@@ -176,7 +197,7 @@ impl Writer {
             match msg {
                 Some(Msg::Flush(reply)) => {
                     let _ = reply.send(self.commit().await);
-                    deadline = None;
+                    deadline = self.next_deadline();
                 }
                 Some(Msg::Shutdown(reply)) => {
                     self.finish(vec![reply]).await;
@@ -224,9 +245,16 @@ impl Writer {
         }
     }
 
+    /// A batch kept while the database is busy is tried again after an
+    /// interval, whether or not more messages come.
+    fn next_deadline(&self) -> Option<tokio::time::Instant> {
+        (!self.batch.is_empty()).then(|| tokio::time::Instant::now() + COMMIT_INTERVAL)
+    }
+
     /// Commits the pending batch: one transaction, or, if that fails, one
     /// per run. Returns the batch transaction's error, if it failed (some
-    /// runs may then still have been saved by the retry).
+    /// runs may then still have been saved by the retry). A busy database
+    /// keeps the batch for the next attempt instead (module docs).
     async fn commit(&mut self) -> Result<(), StoreError> {
         let batch = std::mem::take(&mut self.batch);
         if batch.is_empty() {
@@ -234,6 +262,27 @@ impl Writer {
         }
         let started = Instant::now();
         let result = self.write(&batch.runs, &batch.twins).await;
+        match &result {
+            Ok(()) => self.busy_since = None,
+            Err(e) if e.is_busy() => {
+                let since = *self.busy_since.get_or_insert(started);
+                if since.elapsed() < HOLD_WHILE_BUSY {
+                    self.stats.note_error(
+                        &self.stats.errors,
+                        format!(
+                            "the database is busy; {} run(s)' writes kept for the next attempt: {e}",
+                            batch.runs.len()
+                        ),
+                    );
+                    // Nothing else ran meanwhile (this task is the only one
+                    // that pushes), so the batch goes back as it was.
+                    self.batch = batch;
+                    return result;
+                }
+                self.busy_since = None;
+            }
+            Err(_) => {}
+        }
         if let Err(e) = &result {
             self.stats.note_error(
                 &self.stats.errors,
@@ -536,7 +585,41 @@ impl Batch {
                     at_ms,
                 });
             }
+            Msg::RunWithdrawn { run_id, at_ms } => {
+                let pending_start = self
+                    .index
+                    .get(&run_id)
+                    .is_some_and(|&i| self.runs[i].start.is_some());
+                if pending_start {
+                    // Never committed: as if it had never been sent.
+                    self.remove_run(&run_id);
+                } else {
+                    // Committed after all (a batch written run by run once
+                    // the busy hold ran out): it ends without having run.
+                    let work = self.run(&run_id);
+                    work.segments.clear();
+                    work.feed_inputs.clear();
+                    work.finish = Some((
+                        RunFinish {
+                            status: RunStatus::Cancelled,
+                            fault_reason: None,
+                            metrics_json: None,
+                            simulated_s: 0.0,
+                        },
+                        at_ms,
+                    ));
+                }
+            }
             Msg::Flush(_) | Msg::Shutdown(_) => {}
+        }
+    }
+
+    fn remove_run(&mut self, run_id: &str) {
+        if let Some(i) = self.index.remove(run_id) {
+            self.runs.swap_remove(i);
+            if let Some(moved) = self.runs.get(i) {
+                self.index.insert(moved.run_id.clone(), i);
+            }
         }
     }
 }
@@ -584,6 +667,17 @@ impl WriterHandle {
         self.send(Msg::RunFinished {
             run_id: run_id.to_owned(),
             finish,
+            at_ms: now_ms(),
+        })
+    }
+
+    /// Takes back a run whose [`run_started`](Self::run_started) its
+    /// caller could not confirm (the flush after it failed): a start still
+    /// pending is dropped with everything queued for the run; a start that
+    /// was committed meanwhile is finished as `cancelled`. Never blocks.
+    pub fn run_withdrawn(&self, run_id: &str) -> Result<(), StoreError> {
+        self.send(Msg::RunWithdrawn {
+            run_id: run_id.to_owned(),
             at_ms: now_ms(),
         })
     }
@@ -953,6 +1047,54 @@ mod tests {
             assert_eq!(t.data, rows(0, 250, 5));
         }
         assert_eq!(w.stats().rows_written, 1000);
+    }
+
+    /// Another connection holds the write lock past the busy timeout: the
+    /// flush says busy, nothing is lost (the batch is kept and later
+    /// messages join it), and a run withdrawn meanwhile leaves no trace.
+    /// A run withdrawn after its start was committed ends `cancelled`.
+    #[tokio::test]
+    async fn a_busy_database_keeps_the_batch_and_a_withdrawn_run_leaves_nothing() {
+        use sqlx::Connection;
+        let (db, store) = open("writer-busy").await;
+        let w = Writer::spawn(store.clone());
+        w.run_started(new_run("kept", None, 2, RunStatus::Running))
+            .unwrap();
+        w.run_started(new_run("late", None, 2, RunStatus::Running))
+            .unwrap();
+        w.flush().await.unwrap();
+        let mut other =
+            sqlx::SqliteConnection::connect(&format!("sqlite://{}", db.path().display()))
+                .await
+                .unwrap();
+        sqlx::query("BEGIN IMMEDIATE")
+            .execute(&mut other)
+            .await
+            .unwrap();
+        w.append_samples("kept", rows(0, 2, 2)).unwrap();
+        w.run_started(new_run("gone", None, 2, RunStatus::Running))
+            .unwrap();
+        w.append_samples("gone", rows(0, 2, 2)).unwrap();
+        let err = w.flush().await.unwrap_err();
+        assert!(err.is_busy(), "{err}");
+        w.run_withdrawn("gone").unwrap();
+        w.run_withdrawn("late").unwrap();
+        w.append_samples("kept", rows(2, 3, 2)).unwrap();
+        sqlx::query("ROLLBACK").execute(&mut other).await.unwrap();
+        w.flush().await.unwrap();
+        let kept = store
+            .trajectory("kept", None, None, None, None)
+            .await
+            .unwrap();
+        assert_eq!(kept.data, rows(0, 5, 2));
+        assert!(matches!(
+            store.get_run("gone").await,
+            Err(StoreError::NotFound { .. })
+        ));
+        let late = store.get_run("late").await.unwrap();
+        assert_eq!(late.status, RunStatus::Cancelled);
+        assert_eq!(late.sample_count, 0);
+        assert_eq!(w.stats().appends_rejected, 0, "{:?}", w.last_error());
     }
 
     #[tokio::test]

@@ -99,6 +99,11 @@ impl From<StoreError> for ApiError {
             StoreError::Conflict(m) => ApiError::Conflict(m),
             StoreError::Invalid { field, reason } => ApiError::invalid(field, reason),
             StoreError::WriterClosed => ApiError::Unavailable,
+            // Another process holds the database's write lock (a backup, an
+            // operator's sqlite3 shell): nothing was written, retry later.
+            other if other.is_busy() => ApiError::Busy(format!(
+                "the database is busy, nothing was changed: {other}"
+            )),
             other => ApiError::Internal(other.to_string()),
         }
     }

@@ -403,7 +403,7 @@ struct TrajectoryBody<'a> {
 /// Run a scenario file without a standing twin (what-if studies, CI).
 #[utoipa::path(post, path = "/api/v1/simulations", tag = "runs", request_body = SimulationRequest,
     responses((status = 202, body = RunAccepted), (status = 400, body = Problem), (status = 422, body = Problem),
-        (status = 503, body = Problem, description = "As many simulations as the service takes at once are running (`max_simulations`), or it is shutting down; retry after `Retry-After` seconds.")))]
+        (status = 503, body = Problem, description = "As many simulations as the service takes at once are running (`max_simulations`), the database is busy (another process holds its write lock), or the service is shutting down; retry after `Retry-After` seconds.")))]
 pub async fn simulate(
     State(state): State<AppStateRef>,
     ApiJson(req): ApiJson<SimulationRequest>,
@@ -443,6 +443,14 @@ pub async fn simulate(
         state.registry.remove_run(&run_id);
         return Err(e.into());
     }
+    // A 202 promises a run that a crash does not lose: its row is
+    // committed before the run takes a step and before the answer; a
+    // commit that fails takes the run back.
+    if let Err(e) = state.writer.flush().await {
+        let _ = state.writer.run_withdrawn(&run_id);
+        state.registry.remove_run(&run_id);
+        return Err(e.into());
+    }
     let job = Job::new(
         run,
         None,
@@ -455,12 +463,10 @@ pub async fn simulate(
         None,
         s.controller.period_s,
     );
-    state
-        .scheduler
-        .submit(job)
-        .map_err(|_| ApiError::Unavailable)?;
-    // A 202 promises a run that a crash does not lose: its row is
-    // committed before the answer.
-    state.writer.flush().await?;
+    if state.scheduler.submit(job).is_err() {
+        let _ = state.writer.run_withdrawn(&run_id);
+        state.registry.remove_run(&run_id);
+        return Err(ApiError::Unavailable);
+    }
     Ok(accepted(run_id))
 }

@@ -48,7 +48,7 @@ fn stored_json(spec: &TwinCreate, q: &[f64]) -> String {
 
 /// Create a twin.
 #[utoipa::path(post, path = "/api/v1/twins", tag = "twins", request_body = TwinCreate,
-    responses((status = 201, body = Twin), (status = 400, body = Problem), (status = 422, body = Problem)))]
+    responses((status = 201, body = Twin), (status = 400, body = Problem), (status = 422, body = Problem), (status = 503, body = Problem, description = "The database is busy (another process holds its write lock; with `Retry-After`) or the service is stopping; nothing was changed.")))]
 pub async fn create(
     State(state): State<AppStateRef>,
     ApiJson(spec): ApiJson<TwinCreate>,
@@ -151,7 +151,7 @@ pub async fn get_one(
 /// wind, planning defaults. A faulted twin becomes idle.
 #[utoipa::path(patch, path = "/api/v1/twins/{id}", tag = "twins", request_body = TwinUpdate,
     params(("id" = String, Path, description = "twin id")),
-    responses((status = 200, body = Twin), (status = 404, body = Problem), (status = 409, body = Problem), (status = 422, body = Problem)))]
+    responses((status = 200, body = Twin), (status = 404, body = Problem), (status = 409, body = Problem), (status = 422, body = Problem), (status = 503, body = Problem, description = "The database is busy (another process holds its write lock; with `Retry-After`) or the service is stopping; nothing was changed.")))]
 pub async fn update(
     State(state): State<AppStateRef>,
     Path(id): Path<String>,
@@ -307,7 +307,7 @@ impl Drop for Changing {
 
 /// Delete a twin that is not running. Its runs stay (without the twin).
 #[utoipa::path(delete, path = "/api/v1/twins/{id}", tag = "twins", params(("id" = String, Path, description = "twin id")),
-    responses((status = 204), (status = 404, body = Problem), (status = 409, body = Problem)))]
+    responses((status = 204), (status = 404, body = Problem), (status = 409, body = Problem), (status = 503, body = Problem, description = "The database is busy (another process holds its write lock; with `Retry-After`) or the service is stopping; nothing was changed.")))]
 pub async fn delete(
     State(state): State<AppStateRef>,
     Path(id): Path<String>,
@@ -350,7 +350,7 @@ fn unix_now_s() -> f64 {
 /// Plan a transfer and start it: `202` with the run id.
 #[utoipa::path(post, path = "/api/v1/twins/{id}/transfers", tag = "runs", request_body = TransferRequest,
     params(("id" = String, Path, description = "twin id")),
-    responses((status = 202, body = RunAccepted), (status = 404, body = Problem), (status = 409, body = Problem), (status = 422, body = Problem)))]
+    responses((status = 202, body = RunAccepted), (status = 404, body = Problem), (status = 409, body = Problem), (status = 422, body = Problem), (status = 503, body = Problem, description = "The database is busy (another process holds its write lock; with `Retry-After`) or the service is stopping; nothing was changed.")))]
 pub async fn transfer(
     State(state): State<AppStateRef>,
     Path(id): Path<String>,
@@ -368,7 +368,7 @@ pub async fn transfer(
         Some(r) => Some(recorded::recorded_feed(&state.store, r).await?),
         None => None,
     };
-    launch(
+    let launch = launch(
         &state,
         &twin,
         &id,
@@ -378,13 +378,94 @@ pub async fn transfer(
         recorded_feed,
     )?;
     // A 202 promises a run that a crash does not lose: its row is
-    // committed before the answer.
-    state.writer.flush().await?;
+    // committed before the run takes a step and before the answer. A
+    // commit that fails (a database another process keeps locked) takes
+    // the run back, and the twin is as it was.
+    if let Err(e) = state.writer.flush().await {
+        launch.withdraw(&state, &twin);
+        return Err(e.into());
+    }
+    launch.start(&state, &twin)?;
     Ok(super::runs::accepted(run_id))
 }
 
+/// A transfer planned, built and sent to the store, whose twin is marked
+/// running: the run starts once its start is committed, or is withdrawn.
+struct Launch {
+    run: Arc<crate::serve::registry::ActiveRun>,
+    stepper: Box<dyn cranetwin_twin::TwinStepper>,
+    acc: cranetwin_twin::metrics::MetricsAccumulator,
+    scenario: cranetwin_twin::Scenario,
+    telemetry_every: usize,
+    epoch_s: f64,
+    /// The twin's `updated_at` before, to put back on a withdrawal.
+    updated_at_ms: i64,
+}
+
+impl Launch {
+    /// Hands the run to a worker and announces it.
+    fn start(self, state: &crate::serve::AppState, twin: &Arc<TwinEntry>) -> Result<(), ApiError> {
+        let run_id = self.run.id.clone();
+        state.registry.insert_run(self.run.clone());
+        let state_key: Arc<str> = Arc::from(keys::state_key(&twin.vessel, &twin.id).as_str());
+        let job = Job::new(
+            self.run.clone(),
+            Some(twin.clone()),
+            self.stepper,
+            self.acc,
+            self.scenario.name.clone(),
+            self.scenario.record_every,
+            self.telemetry_every,
+            self.epoch_s,
+            Some(state_key),
+            self.scenario.controller.period_s,
+        );
+        if state.scheduler.submit(job).is_err() {
+            state.registry.remove_run(&run_id);
+            Launch::take_back(state, twin, &run_id, self.updated_at_ms);
+            return Err(ApiError::Unavailable);
+        }
+        let started = serde_json::json!({"version": 1, "event": "started", "run_id": run_id, "twin_id": twin.id})
+            .to_string();
+        let payload: Arc<str> = Arc::from(started.as_str());
+        state.bus_handle.send(crate::serve::bus::BusMsg::Put {
+            key: Arc::from(keys::events_key(&twin.vessel, &twin.id).as_str()),
+            payload: payload.clone(),
+        });
+        let _ = twin.live.send(crate::serve::registry::LiveMessage {
+            event: "run",
+            json: payload,
+        });
+        Ok(())
+    }
+
+    fn withdraw(self, state: &crate::serve::AppState, twin: &Arc<TwinEntry>) {
+        Launch::take_back(state, twin, &self.run.id, self.updated_at_ms);
+    }
+
+    /// The store forgets the run (or ends it, if it was committed after
+    /// all) and the twin is idle again, as it was before.
+    fn take_back(
+        state: &crate::serve::AppState,
+        twin: &Arc<TwinEntry>,
+        run_id: &str,
+        updated_at_ms: i64,
+    ) {
+        let _ = state.writer.run_withdrawn(run_id);
+        let _ = state
+            .writer
+            .twin_state(&twin.id, store::TwinState::Idle, None);
+        let mut i = twin.lock();
+        if i.current_run.as_ref().is_some_and(|r| r.id == run_id) {
+            i.state = TwinState::Idle;
+            i.current_run = None;
+            i.updated_at_ms = updated_at_ms;
+        }
+    }
+}
+
 /// The part of a transfer under the twin's lock (no await in it): plan,
-/// build, store the start, hand the run to a worker, announce it.
+/// build, send the start to the store, mark the twin running.
 fn launch(
     state: &crate::serve::AppState,
     twin: &Arc<TwinEntry>,
@@ -393,7 +474,7 @@ fn launch(
     req: &TransferRequest,
     recorded_run: Option<String>,
     recorded_feed: Option<LiveFeed>,
-) -> Result<(), ApiError> {
+) -> Result<Launch, ApiError> {
     let mut i = twin.lock();
     if i.deleting {
         return Err(ApiError::not_found("twin", id));
@@ -494,43 +575,22 @@ fn launch(
             status: store::RunStatus::Running,
         })
         .map_err(ApiError::from)?;
+    let updated_at_ms = i.updated_at_ms;
     i.state = TwinState::Running;
     i.fault_reason = None;
     i.current_run = Some(run.clone());
     i.updated_at_ms = now_ms();
     drop(i);
     let _ = state.writer.twin_state(id, store::TwinState::Running, None);
-    state.registry.insert_run(run.clone());
-    let state_key: Arc<str> = Arc::from(keys::state_key(&twin.vessel, &twin.id).as_str());
-    let job = Job::new(
+    Ok(Launch {
         run,
-        Some(twin.clone()),
         stepper,
         acc,
-        scenario.name.clone(),
-        scenario.record_every,
+        scenario,
         telemetry_every,
         epoch_s,
-        Some(state_key),
-        scenario.controller.period_s,
-    );
-    state
-        .scheduler
-        .submit(job)
-        .map_err(|_| ApiError::Unavailable)?;
-    let started =
-        serde_json::json!({"version": 1, "event": "started", "run_id": run_id, "twin_id": id})
-            .to_string();
-    let payload: Arc<str> = Arc::from(started.as_str());
-    state.bus_handle.send(crate::serve::bus::BusMsg::Put {
-        key: Arc::from(keys::events_key(&twin.vessel, &twin.id).as_str()),
-        payload: payload.clone(),
-    });
-    let _ = twin.live.send(crate::serve::registry::LiveMessage {
-        event: "run",
-        json: payload,
-    });
-    Ok(())
+        updated_at_ms,
+    })
 }
 
 /// [`FeedBatch`] as it arrives: each sample is read on its own, so that

@@ -1233,6 +1233,102 @@ fn zenoh_carries_telemetry_events_status_and_a_live_feed() {
     );
 }
 
+/// The service as a Zenoh client of a router that is not up yet (the
+/// compose configuration): it serves REST and runs transfers meanwhile,
+/// says on `/readyz` and `/metrics` that the session is not open, and
+/// once a router comes up on the port it joins it: the twin created
+/// before answers its status query and publishes its telemetry there.
+#[test]
+fn a_service_whose_router_is_not_up_serves_and_joins_it_later() {
+    let dir = Scratch::new("late-router");
+    let router_port = free_port();
+    let svc = Service::start_client_of(&dir.0, &dir.0.join("cranetwin.db"), router_port);
+    assert!(
+        svc.log_lines().iter().any(|l| l.contains("not open yet")),
+        "{:?}",
+        svc.log_lines()
+    );
+    let metric = |name: &str| -> f64 {
+        let text = svc.get("/metrics").text;
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(&format!("{name} ")))
+            .unwrap_or_else(|| panic!("{name} in {text}"));
+        line.split_whitespace().nth(1).unwrap().parse().unwrap()
+    };
+    assert_eq!(svc.get("/healthz").status, 200);
+    let ready = svc.get("/readyz");
+    assert_eq!(ready.status, 200);
+    assert!(ready.text.contains("not open yet"), "{}", ready.text);
+    assert_eq!(metric("cranetwin_zenoh_session_open"), 0.0);
+    let twin = create_twin(&svc, &gantry_twin(json!({"kind": "still"})));
+    let doc = svc.get(&format!("/api/v1/twins/{twin}")).json();
+    let transfer = json!({"target": {"y": 1.0}, "planner": {"kind": "smooth_step", "duration_s": 1.0}, "settle_s": 0.5});
+    let run = start_transfer(&svc, &twin, &transfer);
+    assert_eq!(
+        svc.wait_run(&run, Duration::from_secs(30))["status"],
+        "finished"
+    );
+
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    rt.block_on(async {
+        // The router comes up: a Zenoh session in router mode on the port
+        // the service keeps trying, loopback only.
+        let cfg = json!({
+            "mode": "router",
+            "listen": {"endpoints": [format!("tcp/127.0.0.1:{router_port}")]},
+            "connect": {"endpoints": []},
+            "scouting": {"multicast": {"enabled": false}, "gossip": {"enabled": false}},
+        });
+        let router = zenoh::open(zenoh::Config::from_json5(&cfg.to_string()).unwrap()).await.unwrap();
+        let deadline = Instant::now() + Duration::from_secs(20);
+        while metric("cranetwin_zenoh_session_open") != 1.0 {
+            assert!(Instant::now() < deadline, "the service did not join the router");
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        assert_eq!(svc.get("/readyz").text, "ready\n");
+        // Declared when the session opened: the status queryable of the
+        // twin created before.
+        let mut status = None;
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while status.is_none() {
+            assert!(Instant::now() < deadline, "no status reply through the router");
+            let replies = router.get(doc["keys"]["status"].as_str().unwrap()).await.unwrap();
+            if let Ok(Ok(reply)) = tokio::time::timeout(Duration::from_secs(1), replies.recv_async()).await {
+                let sample = reply.result().unwrap();
+                status = Some(serde_json::from_slice::<Value>(&sample.payload().to_bytes()).unwrap());
+            }
+        }
+        let status = status.unwrap();
+        assert_eq!(status["id"], twin);
+        assert_eq!(status["state"], "idle");
+        // Telemetry of a new transfer reaches the router.
+        let states = router.declare_subscriber(doc["keys"]["state"].as_str().unwrap()).await.unwrap();
+        tokio::time::sleep(Duration::from_millis(300)).await;
+        let run = start_transfer(&svc, &twin, &json!({"target": {"y": 0.0}, "planner": {"kind": "smooth_step", "duration_s": 1.0}, "settle_s": 0.5}));
+        let first = tokio::time::timeout(Duration::from_secs(5), states.recv_async()).await.unwrap().unwrap();
+        let state: Value = serde_json::from_slice(&first.payload().to_bytes()).unwrap();
+        assert_eq!(state["run_id"], run, "{state}");
+        router.close().await.unwrap();
+    });
+    assert_eq!(
+        svc.wait_run(&run, Duration::from_secs(30))["status"],
+        "finished"
+    );
+    assert!(
+        svc.log_lines()
+            .iter()
+            .any(|l| l.contains("the zenoh session is open")),
+        "{:?}",
+        svc.log_lines()
+    );
+    assert_eq!(svc.terminate(), 0);
+}
+
 #[test]
 fn sse_streams_state_and_run_events() {
     let (_dir, svc) = start("sse");

@@ -114,12 +114,43 @@ impl Service {
         config_toml: Option<&str>,
     ) -> Service {
         let cfg = zenoh_config(dir, zenoh_port);
+        Self::launch(dir, db, &cfg, zenoh_port, token, config_toml)
+    }
+
+    /// Starts the service as a Zenoh client of a router expected on
+    /// `router_port`, retrying every 200-500 ms for as long as it takes
+    /// (the production compose config, on loopback).
+    pub fn start_client_of(dir: &Path, db: &Path, router_port: u16) -> Service {
+        let cfg = serde_json::json!({
+            "mode": "client",
+            "connect": {
+                "endpoints": [format!("tcp/127.0.0.1:{router_port}")],
+                "timeout_ms": -1,
+                "exit_on_failure": false,
+                "retry": {"period_init_ms": 200, "period_max_ms": 500, "period_increase_factor": 2},
+            },
+            "listen": {"endpoints": []},
+            "scouting": {"multicast": {"enabled": false}, "gossip": {"enabled": false}},
+        });
+        let p = dir.join("zenoh-client.json5");
+        std::fs::write(&p, cfg.to_string()).unwrap();
+        Self::launch(dir, db, &p, router_port, None, None)
+    }
+
+    fn launch(
+        dir: &Path,
+        db: &Path,
+        cfg: &Path,
+        zenoh_port: u16,
+        token: Option<&str>,
+        config_toml: Option<&str>,
+    ) -> Service {
         let mut cmd = Command::new(env!("CARGO_BIN_EXE_cranetwin"));
         cmd.current_dir(dir)
             .args(["serve", "--listen", "127.0.0.1:0", "--db"])
             .arg(db)
             .arg("--zenoh-config")
-            .arg(&cfg)
+            .arg(cfg)
             .env_remove("CRANETWIN_TOKEN");
         if let Some(t) = token {
             cmd.env("CRANETWIN_TOKEN", t);

@@ -2,10 +2,16 @@
 //! owns the publishers), live motion feeds in (a subscriber per twin bound
 //! to a feed), and a queryable per twin answering its status. Key layout:
 //! `cranetwin_api::bus` and docs/api.md.
+//!
+//! The session opens in the background ([`Bus::start`]): a service whose
+//! router is not up yet (client mode, `connect.timeout_ms: -1`) still
+//! answers REST and steps its twins. Until the session is open, twins are
+//! declared when it opens and telemetry is dropped, as Zenoh itself drops
+//! it when nobody is connected.
 
 use std::collections::HashMap;
 use std::path::Path;
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use cranetwin_api::bus;
 use cranetwin_api::rest::MotionSource;
@@ -50,9 +56,17 @@ struct Declared {
 }
 
 pub struct Bus {
-    session: Session,
+    /// Set once, when the session opens.
+    session: OnceLock<Session>,
     declared: Mutex<HashMap<String, Declared>>,
+    /// Twins attached before the session opened, with the motion source
+    /// to subscribe: declared when it opens. Its lock also orders the
+    /// session's opening against attaches and detaches.
+    waiting: Mutex<HashMap<String, (Arc<TwinEntry>, MotionSource)>>,
 }
+
+/// How the opening of the session ended: `Err` ends the service.
+pub type Opened = tokio::sync::oneshot::Receiver<Result<(), String>>;
 
 /// The session configuration: a file (`--zenoh-config`, `ZENOH_CONFIG`)
 /// or the embedded default (peer on `tcp/127.0.0.1:7447`, no scouting).
@@ -67,19 +81,62 @@ pub fn config(path: Option<&Path>) -> Result<zenoh::Config, String> {
 }
 
 impl Bus {
-    pub async fn open(config: zenoh::Config) -> Result<(Arc<Bus>, BusHandle), String> {
-        let session = zenoh::open(config)
-            .await
-            .map_err(|e| format!("zenoh: {e}"))?;
-        let (tx, rx) = mpsc::unbounded_channel();
-        tokio::spawn(publisher_task(session.clone(), rx));
-        Ok((
-            Arc::new(Bus {
-                session,
-                declared: Mutex::new(HashMap::new()),
-            }),
-            BusHandle { tx },
-        ))
+    /// Starts opening the session in the background: the bus takes
+    /// attaches and messages at once, and `Opened` says how the opening
+    /// ended. Twins attached meanwhile are declared when it opens; one
+    /// the bus refuses then comes up faulted with the reason.
+    pub fn start(config: zenoh::Config) -> (Arc<Bus>, BusHandle, Opened) {
+        let bus = Arc::new(Bus {
+            session: OnceLock::new(),
+            declared: Mutex::new(HashMap::new()),
+            waiting: Mutex::new(HashMap::new()),
+        });
+        let (tx, mut rx) = mpsc::unbounded_channel();
+        let (done, opened) = tokio::sync::oneshot::channel();
+        let opening = bus.clone();
+        tokio::spawn(async move {
+            let open = std::future::IntoFuture::into_future(zenoh::open(config));
+            let mut open = std::pin::pin!(open);
+            let result = loop {
+                tokio::select! {
+                    r = &mut open => break r,
+                    // Not connected yet: what the workers send is dropped,
+                    // not kept (a router may be down for hours).
+                    msg = rx.recv() => if msg.is_none() { return },
+                }
+            };
+            match result {
+                Ok(session) => {
+                    opening.opened(session.clone());
+                    let _ = done.send(Ok(()));
+                    publisher_task(session, rx).await;
+                }
+                Err(e) => {
+                    let _ = done.send(Err(format!("zenoh: {e}")));
+                }
+            }
+        });
+        (bus, BusHandle { tx }, opened)
+    }
+
+    /// Whether the session is open.
+    pub fn is_open(&self) -> bool {
+        self.session.get().is_some()
+    }
+
+    /// The session is open: declare what waited for it.
+    fn opened(&self, session: Session) {
+        let mut waiting = lock(&self.waiting);
+        let _ = self.session.set(session);
+        for (id, (twin, motion)) in waiting.drain() {
+            if let Err(e) = self.declare(&twin, &motion) {
+                let reason = format!("feed: cannot subscribe: {e}");
+                eprintln!("cranetwin: twin {id}: {reason}");
+                let mut i = twin.lock();
+                i.state = cranetwin_api::rest::TwinState::Faulted;
+                i.fault_reason = Some(reason);
+            }
+        }
     }
 
     /// Declares a twin's queryable and, for a Zenoh feed, its subscriber
@@ -94,6 +151,19 @@ impl Bus {
     /// before it commits, so that a key the bus refuses changes nothing).
     /// Replaces what was declared for the twin only when both succeed.
     pub fn attach_for(&self, twin: &Arc<TwinEntry>, motion: &MotionSource) -> Result<(), String> {
+        let mut waiting = lock(&self.waiting);
+        if self.session.get().is_none() {
+            waiting.insert(twin.id.clone(), (twin.clone(), motion.clone()));
+            return Ok(());
+        }
+        drop(waiting);
+        self.declare(twin, motion)
+    }
+
+    fn declare(&self, twin: &Arc<TwinEntry>, motion: &MotionSource) -> Result<(), String> {
+        let Some(session) = self.session.get() else {
+            return Err("the zenoh session is not open".into());
+        };
         // The twin's keys, as its document lists them.
         let keys = keys(&twin.vessel, &twin.id, motion);
         let status_key = keys.status;
@@ -101,8 +171,7 @@ impl Bus {
         // Replies carry the twin's own key, so that a query on a wildcard
         // (`cranetwin/<vessel>/*/status`) tells the twins apart.
         let reply_key = status_key.clone();
-        let status = self
-            .session
+        let status = session
             .declare_queryable(status_key)
             .callback(move |query| {
                 let doc = serde_json::to_vec(&answering.document()).unwrap_or_default();
@@ -117,7 +186,7 @@ impl Bus {
             Some(key) => {
                 let feeding = twin.clone();
                 Some(
-                    self.session
+                    session
                         .declare_subscriber(key)
                         .callback(move |sample| {
                             let bytes = sample.payload().to_bytes();
@@ -160,6 +229,7 @@ impl Bus {
 
     /// Undeclares a twin's queryable and subscriber.
     pub fn detach(&self, twin_id: &str) {
+        lock(&self.waiting).remove(twin_id);
         self.declared
             .lock()
             .unwrap_or_else(|p| p.into_inner())
@@ -167,12 +237,19 @@ impl Bus {
     }
 
     pub async fn close(&self) {
+        lock(&self.waiting).clear();
         self.declared
             .lock()
             .unwrap_or_else(|p| p.into_inner())
             .clear();
-        let _ = self.session.close().await;
+        if let Some(session) = self.session.get() {
+            let _ = session.close().await;
+        }
     }
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
 /// One put on the key's publisher, declared on first use.

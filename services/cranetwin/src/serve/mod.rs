@@ -50,6 +50,10 @@ pub struct AppState {
     pub fetch_budget: Arc<tokio::sync::Semaphore>,
 }
 
+/// How long start-up waits for the Zenoh session before serving without
+/// it (it opens in the background).
+const BUS_SETTLE: std::time::Duration = std::time::Duration::from_secs(2);
+
 /// How long a stopping service waits for HTTP requests in flight.
 const HTTP_DRAIN: std::time::Duration = std::time::Duration::from_secs(5);
 
@@ -92,7 +96,23 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
         );
     }
     let zenoh_config = bus::config(config.zenoh_config.as_deref()).map_err(anyhow::Error::msg)?;
-    let (bus, bus_handle) = Bus::open(zenoh_config).await.map_err(anyhow::Error::msg)?;
+    let (bus, bus_handle, mut bus_opened) = Bus::start(zenoh_config);
+    // A session that opens or fails at once (peer mode, a port taken, a
+    // bad endpoint) is settled before the service listens; one that waits
+    // for its router (client mode) opens while the service runs.
+    let mut bus_settled = false;
+    if let Ok(r) = tokio::time::timeout(BUS_SETTLE, &mut bus_opened).await {
+        bus_settled = true;
+        match r {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => anyhow::bail!(e),
+            Err(_) => anyhow::bail!("zenoh: the session task ended"),
+        }
+    } else {
+        eprintln!(
+            "cranetwin: the zenoh session is not open yet (waiting for its router); serving without it meanwhile"
+        );
+    }
     let writer = store::Writer::spawn(store.clone());
     let registry = Arc::new(Registry::default());
     let resume = last_poses(&store, &interrupted).await;
@@ -135,9 +155,30 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
     };
     let server = http::serve(listener, app, limits, state.shutdown.subscribe());
     let mut server = std::pin::pin!(server);
-    let ended_early = tokio::select! {
-        r = &mut server => Some(r),
-        _ = shutdown_signal() => None,
+    let mut signal = std::pin::pin!(shutdown_signal());
+    let mut bus_failed = None;
+    let ended_early = loop {
+        tokio::select! {
+            r = &mut server => break Some(r),
+            _ = &mut signal => break None,
+            r = &mut bus_opened, if !bus_settled => {
+                bus_settled = true;
+                match r {
+                    Ok(Ok(())) => eprintln!("cranetwin: the zenoh session is open"),
+                    // The session gave up (a client whose `connect.timeout_ms`
+                    // ran out): the service stops, as it would at start-up.
+                    Ok(Err(e)) => {
+                        eprintln!("cranetwin: {e}");
+                        bus_failed = Some(e);
+                        break None;
+                    }
+                    Err(_) => {
+                        bus_failed = Some("zenoh: the session task ended".to_string());
+                        break None;
+                    }
+                }
+            }
+        }
     };
     state.stopping.store(true, Ordering::Release);
     eprintln!("cranetwin: shutting down");
@@ -166,7 +207,10 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
     bus.close().await;
     store.close().await;
     eprintln!("cranetwin: stopped");
-    Ok(())
+    match bus_failed {
+        Some(e) => Err(anyhow::anyhow!(e)),
+        None => Ok(()),
+    }
 }
 
 async fn shutdown_signal() {

@@ -18,12 +18,19 @@ pub async fn healthz() -> &'static str {
 }
 
 /// The service takes work: the database answers and it is not stopping.
+///
+/// A Zenoh session still waiting for its router does not make it unready
+/// (REST and the twins work without it); the answer says so.
 #[utoipa::path(get, path = "/readyz", tag = "system", responses((status = 200, description = "ready"), (status = 503, description = "not ready")))]
 pub async fn readyz(State(state): State<AppStateRef>) -> impl IntoResponse {
     if state.stopping.load(Ordering::Acquire) {
         return (StatusCode::SERVICE_UNAVAILABLE, "stopping\n");
     }
     match state.store.ping().await {
+        Ok(_) if !state.bus.is_open() => (
+            StatusCode::OK,
+            "ready; the zenoh session is not open yet (waiting for its router)\n",
+        ),
         Ok(_) => (StatusCode::OK, "ready\n"),
         Err(_) => (StatusCode::SERVICE_UNAVAILABLE, "database unavailable\n"),
     }
@@ -41,6 +48,11 @@ pub async fn metrics(State(state): State<AppStateRef>) -> impl IntoResponse {
     for (s, n) in state.registry.count_by_state() {
         let _ = writeln!(w, "cranetwin_twins{{state=\"{}\"}} {n}", s.as_str());
     }
+    let _ = writeln!(
+        w,
+        "# HELP cranetwin_zenoh_session_open Whether the Zenoh session is open (0 while it waits for its router).\n# TYPE cranetwin_zenoh_session_open gauge\ncranetwin_zenoh_session_open {}",
+        u8::from(state.bus.is_open())
+    );
     let st = &state.scheduler.stats;
     let _ = writeln!(
         w,

@@ -1233,6 +1233,48 @@ fn zenoh_carries_telemetry_events_status_and_a_live_feed() {
     );
 }
 
+/// `/metrics` counts the workers' busy time: nothing while idle, the
+/// stepping of a simulation once it ran, never more than the workers'
+/// wall time.
+#[test]
+fn the_workers_busy_time_is_counted() {
+    let (_dir, svc) = start("busy-time");
+    let started = Instant::now();
+    let metric = |name: &str| -> f64 {
+        let text = svc.get("/metrics").text;
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(&format!("{name} ")))
+            .unwrap_or_else(|| panic!("{name} in {text}"));
+        line.split_whitespace().nth(1).unwrap().parse().unwrap()
+    };
+    let workers = metric("cranetwin_workers");
+    assert!(workers >= 1.0);
+    assert_eq!(metric("cranetwin_worker_busy_seconds_total"), 0.0);
+    let r = svc.post(
+        "/api/v1/simulations",
+        &example(&checked_in_openapi(), "SimulationRequest"),
+    );
+    assert_eq!(r.status, 202, "{}", r.text);
+    let run = r.json()["run_id"].as_str().unwrap().to_string();
+    assert_eq!(
+        svc.wait_run(&run, Duration::from_secs(60))["status"],
+        "finished"
+    );
+    // Published once a second, and when a worker runs out of runs.
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while metric("cranetwin_worker_busy_seconds_total") == 0.0 {
+        assert!(Instant::now() < deadline, "no busy time counted");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let busy = metric("cranetwin_worker_busy_seconds_total");
+    assert!(
+        busy <= started.elapsed().as_secs_f64() * workers,
+        "{busy} s busy in {:?} on {workers} workers",
+        started.elapsed()
+    );
+}
+
 /// The service as a Zenoh client of a router that is not up yet (the
 /// compose configuration): it serves REST and runs transfers meanwhile,
 /// says on `/readyz` and `/metrics` that the session is not open, and

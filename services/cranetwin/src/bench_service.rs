@@ -75,6 +75,15 @@ pub struct CapacityPoint {
     pub rss_mib: f64,
     pub steps_per_s: f64,
     pub store_commit_mean_ms: f64,
+    /// In the steady window, the workers' busy wall time over their
+    /// count and the window (`cranetwin_worker_busy_seconds_total`):
+    /// 1 is saturated.
+    pub steady_worker_load: f64,
+    /// In the steady window, a worker's busy wall time per step, µs:
+    /// stepping with everything around it (recording, telemetry, the
+    /// twins' data coming back into cache, time the host took the vCPU),
+    /// to read against the probe's `us_per_step` of the bare stepping.
+    pub steady_worker_us_per_step: f64,
 }
 
 /// The share of late batches a count that keeps real time may have.
@@ -399,6 +408,8 @@ pub fn capacity(
         let (steady_from, steady_to) = (ramp_s + 2.0, seconds - 1.0);
         let (mut steady_lag, mut steady_stale) = (0.0f64, 0.0f64);
         let mut late_window: Option<(f64, f64, f64, f64)> = None;
+        // (t, busy s, steps) at the first and last steady sample.
+        let mut busy_window: Option<(f64, f64, f64, f64, f64, f64)> = None;
         // Sample once a second while the runs last.
         while wall0.elapsed().as_secs_f64() < seconds + 1.0 {
             std::thread::sleep(Duration::from_secs(1));
@@ -414,6 +425,12 @@ pub fn capacity(
             if t - 1.0 >= steady_from && t <= steady_to {
                 steady_lag = steady_lag.max(lag);
                 steady_stale = steady_stale.max(stale);
+                let busy = metric(&m, "cranetwin_worker_busy_seconds_total");
+                let steps = metric(&m, "cranetwin_steps_total");
+                busy_window = Some(match busy_window {
+                    None => (t, t, busy, busy, steps, steps),
+                    Some((t0, _, b0, _, s0, _)) => (t0, t, b0, busy, s0, steps),
+                });
                 let late = metric(&m, "cranetwin_late_batches_total");
                 let batches = metric(&m, "cranetwin_paced_batches_total");
                 late_window = Some(match late_window {
@@ -457,6 +474,14 @@ pub fn capacity(
         } else {
             1.0
         };
+        let workers_n = metric(&m, "cranetwin_workers").max(1.0);
+        let (load, us_per_step) = match busy_window {
+            Some((t0, t1, b0, b1, s0, s1)) if t1 > t0 && s1 > s0 => (
+                (b1 - b0) / ((t1 - t0) * workers_n),
+                (b1 - b0) * 1e6 / (s1 - s0),
+            ),
+            _ => (0.0, 0.0),
+        };
         let point = CapacityPoint {
             twins: n,
             seconds,
@@ -485,6 +510,8 @@ pub fn capacity(
             } else {
                 0.0
             },
+            steady_worker_load: load,
+            steady_worker_us_per_step: us_per_step,
         };
         eprintln!("{}", serde_json::to_string(&point)?);
         out.push(point);

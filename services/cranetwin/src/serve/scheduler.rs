@@ -71,6 +71,13 @@ pub struct SchedulerStats {
     /// `late_batches`).
     pub paced_batches: AtomicU64,
     pub runs_started: AtomicU64,
+    /// Wall time the workers spent in their ticks (stepping, recording,
+    /// telemetry), not asleep between them, summed over the workers (ns).
+    /// Its rate over the worker count is their load: near 1, twins start
+    /// to lag.
+    pub busy_ns: AtomicU64,
+    /// Worker threads.
+    pub workers: AtomicUsize,
 }
 
 /// Workers with their own slot of the per-second gauges (more share one).
@@ -85,6 +92,8 @@ impl Default for SchedulerStats {
             late_batches: AtomicU64::new(0),
             paced_batches: AtomicU64::new(0),
             runs_started: AtomicU64::new(0),
+            busy_ns: AtomicU64::new(0),
+            workers: AtomicUsize::new(0),
         }
     }
 }
@@ -124,6 +133,7 @@ struct WindowStats {
     /// batches per batch.
     late: u64,
     steps: u64,
+    busy: Duration,
 }
 
 impl WindowStats {
@@ -137,6 +147,10 @@ impl WindowStats {
         st.paced_batches.fetch_add(self.batches, Ordering::Relaxed);
         st.late_batches.fetch_add(self.late, Ordering::Relaxed);
         st.steps.fetch_add(self.steps, Ordering::Relaxed);
+        st.busy_ns.fetch_add(
+            u64::try_from(self.busy.as_nanos()).unwrap_or(u64::MAX),
+            Ordering::Relaxed,
+        );
         *self = WindowStats::default();
     }
 }
@@ -258,6 +272,7 @@ impl Scheduler {
         let mut senders = Vec::new();
         let mut threads = Vec::new();
         let stats = sinks.stats.clone();
+        stats.workers.store(workers.max(1), Ordering::Relaxed);
         for w in 0..workers.max(1) {
             let (tx, rx) = mpsc::channel();
             senders.push(tx);
@@ -365,15 +380,14 @@ fn worker(index: usize, rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<Ato
             sinks.send_telemetry();
             telemetry_sent = Instant::now();
         }
+        let spent = tick.elapsed();
+        window.busy += spent;
         if lag_window.elapsed() >= Duration::from_secs(1) || jobs.is_empty() {
             window.publish(&sinks.stats, index);
             lag_window = Instant::now();
         }
-        if fast == 0 {
-            let spent = tick.elapsed();
-            if spent < TICK {
-                std::thread::sleep(TICK - spent);
-            }
+        if fast == 0 && spent < TICK {
+            std::thread::sleep(TICK - spent);
         }
     }
 }

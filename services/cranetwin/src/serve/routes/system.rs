@@ -63,6 +63,16 @@ pub async fn metrics(State(state): State<AppStateRef>) -> impl IntoResponse {
         "cranetwin_steps_total {}",
         st.steps.load(Ordering::Relaxed)
     );
+    let _ = writeln!(
+        w,
+        "# HELP cranetwin_workers Threads that step the runs.\n# TYPE cranetwin_workers gauge\ncranetwin_workers {}",
+        st.workers.load(Ordering::Relaxed)
+    );
+    let _ = writeln!(
+        w,
+        "# HELP cranetwin_worker_busy_seconds_total Wall time the workers spent stepping, recording and publishing (not asleep), summed over them; its rate over cranetwin_workers is their load.\n# TYPE cranetwin_worker_busy_seconds_total counter\ncranetwin_worker_busy_seconds_total {}",
+        st.busy_ns.load(Ordering::Relaxed) as f64 * 1e-9
+    );
     let _ = writeln!(w, "# HELP cranetwin_runs_started_total Runs started since start-up.\n# TYPE cranetwin_runs_started_total counter");
     let _ = writeln!(
         w,

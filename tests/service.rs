@@ -540,9 +540,18 @@ fn bad_input_is_refused_named_and_changes_nothing() {
 /// lock is gone.
 #[test]
 fn a_database_locked_by_another_process_is_busy_and_changes_nothing() {
-    let (_dir, svc) = start("locked");
+    let dir = Scratch::new("locked");
+    let db = dir.0.join("cranetwin.db");
+    let svc = Service::start(&dir.0, &db, free_port());
     let twin = create_twin(&svc, &gantry_twin(json!({"kind": "still"})));
     let before = svc.get(&format!("/api/v1/twins/{twin}")).json();
+    // A second twin's run goes on, and ends, while the database is locked.
+    let moving = create_twin(&svc, &gantry_twin(json!({"kind": "still"})));
+    let moving_run = start_transfer(
+        &svc,
+        &moving,
+        &json!({"target": {"y": 3.0}, "planner": {"kind": "smooth_step", "duration_s": 2.0}, "settle_s": 0.5}),
+    );
     let mut locker = std::process::Command::new("python3")
         .arg("-c")
         .arg(
@@ -602,7 +611,7 @@ fn a_database_locked_by_another_process_is_busy_and_changes_nothing() {
             .as_array()
             .unwrap()
             .len(),
-        1
+        2
     );
     let runs = svc.get(&format!("/api/v1/twins/{twin}/runs")).json();
     assert_eq!(runs["items"].as_array().unwrap().len(), 0, "{runs}");
@@ -615,8 +624,8 @@ fn a_database_locked_by_another_process_is_busy_and_changes_nothing() {
             .unwrap_or_else(|| panic!("{name} in {text}"));
         line.split_whitespace().nth(1).unwrap().parse().unwrap()
     };
-    assert_eq!(metric("cranetwin_runs_started_total"), 0.0);
-    assert_eq!(metric("cranetwin_runs_active"), 0.0);
+    // The second twin's run, and none of the refused ones.
+    assert_eq!(metric("cranetwin_runs_started_total"), 1.0);
 
     drop(locker.stdin.take());
     assert!(locker.wait().unwrap().success());
@@ -642,6 +651,34 @@ fn a_database_locked_by_another_process_is_busy_and_changes_nothing() {
     // The twin's only run is the one that was answered 202.
     let runs = svc.get(&format!("/api/v1/twins/{twin}/runs")).json();
     assert_eq!(runs["items"].as_array().unwrap().len(), 1, "{runs}");
+
+    // The run that ended under the lock lost nothing: every 20 Hz row
+    // from start to end, and its twin's end position, kept across a
+    // restart.
+    let done = svc.wait_run(&moving_run, Duration::from_secs(30));
+    assert_eq!(done["status"], "finished", "{done}");
+    let tr = svc
+        .get(&format!("/api/v1/runs/{moving_run}/trajectory?channels=y"))
+        .json();
+    let t: Vec<f64> = tr["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|row| row[0].as_f64().unwrap())
+        .collect();
+    assert_eq!(t[0], 0.0);
+    assert!(*t.last().unwrap() >= 2.45, "{t:?}");
+    assert!(
+        t.windows(2).all(|w| w[1] - w[0] <= 0.05 + 1e-9),
+        "a gap: {t:?}"
+    );
+    let moved = svc.get(&format!("/api/v1/twins/{moving}")).json();
+    assert_eq!(moved["state"], "idle");
+    assert_eq!(svc.terminate(), 0);
+    let svc = Service::start(&dir.0, &db, free_port());
+    let again = svc.get(&format!("/api/v1/twins/{moving}")).json();
+    assert_eq!(again["current_q"], moved["current_q"]);
+    assert_eq!(again["state"], "idle");
 }
 
 #[test]

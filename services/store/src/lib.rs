@@ -62,7 +62,7 @@ pub use records::{
 };
 pub use runs::INTERRUPTED_REASON;
 pub use trajectory::{Trajectory, TrajectoryPlan};
-pub use writer::{Writer, WriterHandle, WriterStats, COMMIT_INTERVAL};
+pub use writer::{Writer, WriterHandle, WriterStats, COMMIT_INTERVAL, HOLD_WHILE_BUSY};
 
 /// The migrations in `migrations/` at the repository root, compiled in.
 /// sqlx records each applied version with its checksum: an applied

@@ -371,11 +371,16 @@ async fn load_twins(
 /// it (Zenoh events key, SSE).
 async fn lifecycle(state: Arc<AppState>, mut ended: mpsc::UnboundedReceiver<RunEnded>) {
     while let Some(e) = ended.recv().await {
-        if let Err(err) = state.writer.flush().await {
-            eprintln!(
+        match state.writer.flush().await {
+            Err(err) if err.is_busy() => eprintln!(
+                "cranetwin: run {}: the database is busy; the run's end waits in the writer: {err}",
+                e.run.id
+            ),
+            Err(err) => eprintln!(
                 "cranetwin: run {}: the store did not take its end: {err}",
                 e.run.id
-            );
+            ),
+            Ok(()) => {}
         }
         state.registry.remove_run(&e.run.id);
         let event = json!({
@@ -423,11 +428,26 @@ async fn lifecycle(state: Arc<AppState>, mut ended: mpsc::UnboundedReceiver<RunE
             fault_reason: fault,
             ..Default::default()
         };
-        if let Err(err) = state.store.update_twin(&twin.id, &update).await {
-            eprintln!(
-                "cranetwin: twin {}: could not store the end of run {}: {err}",
-                twin.id, e.run.id
-            );
+        // A database another process keeps locked is waited for, as the
+        // writer waits with the run's samples and end (each attempt waits
+        // out the busy timeout), so that a restart finds the twin where
+        // the run left it.
+        let since = Instant::now();
+        loop {
+            match state.store.update_twin(&twin.id, &update).await {
+                Err(err)
+                    if err.is_busy()
+                        && since.elapsed() < store::HOLD_WHILE_BUSY
+                        && !state.stopping.load(Ordering::Acquire) => {}
+                Err(err) => {
+                    eprintln!(
+                        "cranetwin: twin {}: could not store the end of run {}: {err}",
+                        twin.id, e.run.id
+                    );
+                    break;
+                }
+                Ok(_) => break,
+            }
         }
         let payload: Arc<str> = Arc::from(event.as_str());
         state.bus_handle.send(BusMsg::Put {

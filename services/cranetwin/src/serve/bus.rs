@@ -150,6 +150,8 @@ impl Bus {
     /// of `motion` (which the twin may not hold yet: an update subscribes
     /// before it commits, so that a key the bus refuses changes nothing).
     /// Replaces what was declared for the twin only when both succeed.
+    /// Before the session opens, the twin and `motion` are remembered and
+    /// declared when it does.
     pub fn attach_for(&self, twin: &Arc<TwinEntry>, motion: &MotionSource) -> Result<(), String> {
         let mut waiting = lock(&self.waiting);
         if self.session.get().is_none() {
@@ -214,34 +216,25 @@ impl Bus {
             }
             None => None,
         };
-        self.declared
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .insert(
-                twin.id.clone(),
-                Declared {
-                    _status: status,
-                    _feed: feed,
-                },
-            );
+        lock(&self.declared).insert(
+            twin.id.clone(),
+            Declared {
+                _status: status,
+                _feed: feed,
+            },
+        );
         Ok(())
     }
 
     /// Undeclares a twin's queryable and subscriber.
     pub fn detach(&self, twin_id: &str) {
         lock(&self.waiting).remove(twin_id);
-        self.declared
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .remove(twin_id);
+        lock(&self.declared).remove(twin_id);
     }
 
     pub async fn close(&self) {
         lock(&self.waiting).clear();
-        self.declared
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .clear();
+        lock(&self.declared).clear();
         if let Some(session) = self.session.get() {
             let _ = session.close().await;
         }

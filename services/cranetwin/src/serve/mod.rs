@@ -1,7 +1,8 @@
 //! `cranetwin serve`: many crane twins over REST and Zenoh, every run kept
 //! in SQLite. Start-up: configuration, store (migrations; runs left
-//! running by a crash are marked interrupted), Zenoh session, twins loaded
-//! and declared on the bus, workers, HTTP. Shutdown (SIGINT/SIGTERM):
+//! running by a crash are marked interrupted), the Zenoh session (opening
+//! beside the service if its router is not up yet), twins loaded and
+//! declared on the bus, workers, HTTP. Shutdown (SIGINT/SIGTERM):
 //! stop taking requests, stop the runs (status `stopped`, samples
 //! flushed), flush the store, close the bus.
 

@@ -616,16 +616,8 @@ fn a_database_locked_by_another_process_is_busy_and_changes_nothing() {
     let runs = svc.get(&format!("/api/v1/twins/{twin}/runs")).json();
     assert_eq!(runs["items"].as_array().unwrap().len(), 0, "{runs}");
     assert_eq!(svc.get("/readyz").status, 200);
-    let metric = |name: &str| -> f64 {
-        let text = svc.get("/metrics").text;
-        let line = text
-            .lines()
-            .find(|l| l.starts_with(&format!("{name} ")))
-            .unwrap_or_else(|| panic!("{name} in {text}"));
-        line.split_whitespace().nth(1).unwrap().parse().unwrap()
-    };
     // The second twin's run, and none of the refused ones.
-    assert_eq!(metric("cranetwin_runs_started_total"), 1.0);
+    assert_eq!(svc.metric("cranetwin_runs_started_total"), 1.0);
 
     drop(locker.stdin.take());
     assert!(locker.wait().unwrap().success());
@@ -1277,17 +1269,9 @@ fn zenoh_carries_telemetry_events_status_and_a_live_feed() {
 fn the_workers_busy_time_is_counted() {
     let (_dir, svc) = start("busy-time");
     let started = Instant::now();
-    let metric = |name: &str| -> f64 {
-        let text = svc.get("/metrics").text;
-        let line = text
-            .lines()
-            .find(|l| l.starts_with(&format!("{name} ")))
-            .unwrap_or_else(|| panic!("{name} in {text}"));
-        line.split_whitespace().nth(1).unwrap().parse().unwrap()
-    };
-    let workers = metric("cranetwin_workers");
+    let workers = svc.metric("cranetwin_workers");
     assert!(workers >= 1.0);
-    assert_eq!(metric("cranetwin_worker_busy_seconds_total"), 0.0);
+    assert_eq!(svc.metric("cranetwin_worker_busy_seconds_total"), 0.0);
     let r = svc.post(
         "/api/v1/simulations",
         &example(&checked_in_openapi(), "SimulationRequest"),
@@ -1300,11 +1284,11 @@ fn the_workers_busy_time_is_counted() {
     );
     // Published once a second, and when a worker runs out of runs.
     let deadline = Instant::now() + Duration::from_secs(5);
-    while metric("cranetwin_worker_busy_seconds_total") == 0.0 {
+    while svc.metric("cranetwin_worker_busy_seconds_total") == 0.0 {
         assert!(Instant::now() < deadline, "no busy time counted");
         std::thread::sleep(Duration::from_millis(100));
     }
-    let busy = metric("cranetwin_worker_busy_seconds_total");
+    let busy = svc.metric("cranetwin_worker_busy_seconds_total");
     assert!(
         busy <= started.elapsed().as_secs_f64() * workers,
         "{busy} s busy in {:?} on {workers} workers",
@@ -1327,19 +1311,11 @@ fn a_service_whose_router_is_not_up_serves_and_joins_it_later() {
         "{:?}",
         svc.log_lines()
     );
-    let metric = |name: &str| -> f64 {
-        let text = svc.get("/metrics").text;
-        let line = text
-            .lines()
-            .find(|l| l.starts_with(&format!("{name} ")))
-            .unwrap_or_else(|| panic!("{name} in {text}"));
-        line.split_whitespace().nth(1).unwrap().parse().unwrap()
-    };
     assert_eq!(svc.get("/healthz").status, 200);
     let ready = svc.get("/readyz");
     assert_eq!(ready.status, 200);
     assert!(ready.text.contains("not open yet"), "{}", ready.text);
-    assert_eq!(metric("cranetwin_zenoh_session_open"), 0.0);
+    assert_eq!(svc.metric("cranetwin_zenoh_session_open"), 0.0);
     let twin = create_twin(&svc, &gantry_twin(json!({"kind": "still"})));
     let doc = svc.get(&format!("/api/v1/twins/{twin}")).json();
     let transfer = json!({"target": {"y": 1.0}, "planner": {"kind": "smooth_step", "duration_s": 1.0}, "settle_s": 0.5});
@@ -1365,7 +1341,7 @@ fn a_service_whose_router_is_not_up_serves_and_joins_it_later() {
         });
         let router = zenoh::open(zenoh::Config::from_json5(&cfg.to_string()).unwrap()).await.unwrap();
         let deadline = Instant::now() + Duration::from_secs(20);
-        while metric("cranetwin_zenoh_session_open") != 1.0 {
+        while svc.metric("cranetwin_zenoh_session_open") != 1.0 {
             assert!(Instant::now() < deadline, "the service did not join the router");
             tokio::time::sleep(Duration::from_millis(100)).await;
         }

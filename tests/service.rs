@@ -830,6 +830,96 @@ fn values_that_could_never_run_are_refused_when_given() {
     assert_eq!(list["total"], 3, "{list}");
 }
 
+/// Trajectory answers in flight share `trajectory_budget_values`: while a
+/// client that does not read holds a full answer's share, another full
+/// fetch waits, then is `503` with `Retry-After`; a small fetch fits
+/// beside it; once the first client goes, the full fetch is answered. An
+/// answer larger than the whole budget is `413`.
+#[test]
+fn trajectory_fetches_share_a_memory_budget() {
+    let dir = Scratch::new("fetch-budget");
+    let db = dir.0.join("cranetwin.db");
+    let budget = 2_000_000u64;
+    let svc = Service::start_with(
+        &dir.0,
+        &db,
+        free_port(),
+        None,
+        Some(&format!("trajectory_budget_values = {budget}\n")),
+    );
+    // A run recorded at every 1 ms step for 100 s.
+    let mut sim = example(&checked_in_openapi(), "SimulationRequest");
+    sim["scenario"]["duration_s"] = json!(100.0);
+    sim["scenario"]["step_s"] = json!(0.001);
+    sim["scenario"]["record_every"] = json!(1);
+    let r = svc.post("/api/v1/simulations", &sim);
+    assert_eq!(r.status, 202, "{}", r.text);
+    let run = r.json()["run_id"].as_str().unwrap().to_string();
+    assert_eq!(
+        svc.wait_run(&run, Duration::from_secs(120))["status"],
+        "finished"
+    );
+    let path = format!("/api/v1/runs/{run}/trajectory");
+    let one = svc.get(&format!("{path}?max_points=1")).json();
+    let values =
+        one["total_in_window"].as_u64().unwrap() * one["columns"].as_array().unwrap().len() as u64;
+    // One full answer fits the budget, two do not, and its text (~20 B a
+    // value) is far more than loopback's socket buffers hold.
+    assert!(values > budget / 2 && values <= budget, "{values} values");
+
+    let addr = svc.base.trim_start_matches("http://").to_string();
+    let mut holder = TcpStream::connect(&addr).unwrap();
+    holder
+        .write_all(format!("GET {path} HTTP/1.1\r\nHost: {addr}\r\n\r\n").as_bytes())
+        .unwrap();
+    // It reads the status line and stops reading.
+    let mut first = [0u8; 12];
+    holder.read_exact(&mut first).unwrap();
+    assert_eq!(&first, b"HTTP/1.1 200");
+    let small = svc.get(&format!("{path}?max_points=100"));
+    assert_eq!(small.status, 200, "{}", small.text);
+    let waited = Instant::now();
+    let busy = svc.get(&path);
+    assert_eq!(
+        busy.status,
+        503,
+        "{}",
+        &busy.text[..busy.text.len().min(300)]
+    );
+    assert!(
+        waited.elapsed() >= Duration::from_secs(9),
+        "{:?}",
+        waited.elapsed()
+    );
+    assert_eq!(busy.retry_after.as_deref(), Some("1"));
+    assert_eq!(busy.content_type, "application/problem+json");
+    assert!(busy.json()["detail"]
+        .as_str()
+        .unwrap()
+        .contains("trajectory_budget_values"));
+    drop(holder);
+    let full = svc.get(&path);
+    assert_eq!(full.status, 200);
+    assert_eq!(
+        full.json()["rows"].as_array().unwrap().len() as u64,
+        one["total_in_window"].as_u64().unwrap()
+    );
+    // Larger than the whole budget: it could never have its share.
+    let svc = {
+        assert_eq!(svc.terminate(), 0);
+        Service::start_with(
+            &dir.0,
+            &db,
+            free_port(),
+            None,
+            Some(&format!("trajectory_budget_values = {}\n", values - 1)),
+        )
+    };
+    let r = svc.get(&path);
+    assert_eq!(r.status, 413, "{}", r.text);
+    assert!(svc.get(&format!("{path}?max_points=100")).status == 200);
+}
+
 /// A client that opens a connection and says nothing, or sends its
 /// headers a few bytes at a time, is closed once the header-read timeout
 /// has passed; connections beyond `max_connections` wait (in the kernel's

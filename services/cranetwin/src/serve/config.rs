@@ -15,7 +15,7 @@ use serde::Deserialize;
 pub struct ServeArgs {
     /// A TOML file with any of: listen, db, zenoh_config, token, workers,
     /// max_body_bytes, header_read_timeout_s, max_connections,
-    /// max_simulations.
+    /// max_simulations, trajectory_budget_values.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// HTTP address [default: 127.0.0.1:8080].
@@ -45,6 +45,7 @@ struct FileConfig {
     header_read_timeout_s: Option<f64>,
     max_connections: Option<usize>,
     max_simulations: Option<usize>,
+    trajectory_budget_values: Option<usize>,
 }
 
 /// The resolved configuration.
@@ -63,6 +64,9 @@ pub struct ServeConfig {
     pub max_connections: usize,
     /// Simulations (`POST /api/v1/simulations`) running at once.
     pub max_simulations: usize,
+    /// Values (rows × channels) the trajectory answers in flight may hold
+    /// together; one answer takes at most this many.
+    pub trajectory_budget_values: usize,
 }
 
 pub const DEFAULT_LISTEN: &str = "127.0.0.1:8080";
@@ -78,6 +82,9 @@ pub const DEFAULT_MAX_CONNECTIONS: usize = 512;
 /// first): this many at once each still get a useful slice of two cores,
 /// and a script that posts in a loop cannot queue work without end.
 pub const DEFAULT_MAX_SIMULATIONS: usize = 64;
+/// Two of the largest answers (2·10⁷ values each), 320 MB as f64: a burst
+/// of large fetches queues instead of taking the service's memory.
+pub const DEFAULT_TRAJECTORY_BUDGET_VALUES: usize = 40_000_000;
 
 fn env(name: &str) -> Option<String> {
     std::env::var(name).ok().filter(|v| !v.is_empty())
@@ -154,6 +161,14 @@ impl ServeConfig {
                 "max_simulations must be 1 to 4096, got {max_simulations}"
             ));
         }
+        let trajectory_budget_values = file
+            .trajectory_budget_values
+            .unwrap_or(DEFAULT_TRAJECTORY_BUDGET_VALUES);
+        if !(1_000..=1_000_000_000).contains(&trajectory_budget_values) {
+            return Err(format!(
+                "trajectory_budget_values must be 1000 to 1e9, got {trajectory_budget_values}"
+            ));
+        }
         Ok(ServeConfig {
             listen,
             db,
@@ -164,6 +179,7 @@ impl ServeConfig {
             header_read_timeout: Duration::from_secs_f64(header_read_timeout_s),
             max_connections,
             max_simulations,
+            trajectory_budget_values,
         })
     }
 }

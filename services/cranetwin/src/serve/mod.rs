@@ -129,6 +129,7 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
         .await
         .map_err(|e| anyhow::anyhow!("listen on {}: {e}", config.listen))?;
     let local = listener.local_addr()?;
+    let fetch_budget = config.trajectory_budget_values;
     let state = Arc::new(AppState {
         config,
         registry,
@@ -140,7 +141,7 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
         started: Instant::now(),
         stopping: AtomicBool::new(false),
         shutdown: tokio::sync::watch::channel(false).0,
-        fetch_budget: Arc::new(tokio::sync::Semaphore::new(routes::FETCH_BUDGET_VALUES)),
+        fetch_budget: Arc::new(tokio::sync::Semaphore::new(fetch_budget)),
     });
     let lifecycle = tokio::spawn(lifecycle(state.clone(), ended_rx));
     // The line tests and scripts wait for.

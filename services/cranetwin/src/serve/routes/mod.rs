@@ -23,7 +23,6 @@ use axum::Router;
 
 pub use extract::{ApiJson, ApiQuery};
 pub use openapi::openapi_json;
-pub(crate) use runs::FETCH_BUDGET_VALUES;
 
 use super::error::ApiError;
 use super::AppState;

@@ -265,12 +265,11 @@ pub async fn cancel(
 
 /// Most values (rows × channels) one trajectory response may hold.
 const MAX_VALUES: u64 = 20_000_000;
-/// Values that the trajectory responses being answered may hold together
-/// (as f64, 320 MB; their text streams out in pieces). A fetch waits up
-/// to [`FETCH_WAIT`] for its share, then is answered 503 with
-/// `Retry-After`: a burst of large fetches queues instead of taking the
-/// service's memory.
-pub(crate) const FETCH_BUDGET_VALUES: usize = 2 * MAX_VALUES as usize;
+/// A fetch waits this long for its share of the values that the
+/// trajectory responses being answered may hold together
+/// (`trajectory_budget_values`; their text streams out in pieces), then is
+/// answered 503 with `Retry-After`: a burst of large fetches queues instead
+/// of taking the service's memory.
 const FETCH_WAIT: std::time::Duration = std::time::Duration::from_secs(10);
 const MAX_POINTS: usize = 200_000;
 
@@ -339,9 +338,12 @@ pub async fn trajectory(
         .store
         .plan_trajectory(&id, q.from, q.to, channels.as_deref(), q.max_points)
         .await?;
-    if plan.values() as u64 > MAX_VALUES {
+    // An answer larger than the whole budget could never have its share.
+    let budget = state.config.trajectory_budget_values;
+    let limit = MAX_VALUES.min(budget as u64);
+    if plan.values() as u64 > limit {
         return Err(ApiError::TooLarge(format!(
-            "{} samples of {} channels; ask for max_points, fewer channels or a shorter window (limit {MAX_VALUES} values)",
+            "{} samples of {} channels; ask for max_points, fewer channels or a shorter window (limit {limit} values)",
             plan.rows(),
             plan.columns().len()
         )));
@@ -356,7 +358,7 @@ pub async fn trajectory(
     .await
     .map_err(|_| {
         ApiError::Busy(format!(
-            "other trajectory fetches hold the {FETCH_BUDGET_VALUES} values that fetches may hold at once; retry"
+            "other trajectory fetches hold the {budget} values that fetches may hold at once (trajectory_budget_values); retry"
         ))
     })?
     .map_err(|_| ApiError::Unavailable)?;

@@ -66,6 +66,13 @@ impl FeedRun {
     }
 }
 
+/// The tests that run feeds and services in real time take turns: on a
+/// 2-core machine, several of them at once delay each other's samples by
+/// more than the bounds of the TSS1 comparison allow.
+/// (A tokio mutex: the async tests hold it across their awaits. It is not
+/// poisoned by a failing test.)
+static REALTIME: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
+
 fn free_loopback_port() -> u16 {
     TcpListener::bind("127.0.0.1:0")
         .unwrap()
@@ -148,6 +155,7 @@ async fn run_feed(vessel: &str, args: &[&str]) -> FeedRun {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn regular_sea_arrives_at_the_rate_and_matches_the_sea() {
+    let _turn = REALTIME.lock().await;
     // Heave 0.5 sin(2π t / 4 + 0.3) m; roll and pitch at their defaults,
     // the thesis's 5.3.4 sea: φ = 7° cos t, no pitch.
     let run = run_feed(
@@ -235,6 +243,7 @@ async fn regular_sea_arrives_at_the_rate_and_matches_the_sea() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn nan_every_5_is_rejected_as_malformed_exactly_where_injected() {
+    let _turn = REALTIME.lock().await;
     let run = run_feed(
         "e2e-nan",
         &["--duration-s", "2", "--inject", "nan-every", "5"],
@@ -263,6 +272,7 @@ async fn nan_every_5_is_rejected_as_malformed_exactly_where_injected() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn duplicates_and_reordering_arrive_as_injected() {
+    let _turn = REALTIME.lock().await;
     let run = run_feed(
         "e2e-order",
         &[
@@ -306,6 +316,7 @@ async fn duplicates_and_reordering_arrive_as_injected() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn silent_feed_without_rates_and_degraded() {
+    let _turn = REALTIME.lock().await;
     let run = run_feed(
         "e2e-silent",
         &[
@@ -552,6 +563,7 @@ fn max_differences(columns: &[String], a: &[Vec<f64>], b: &[Vec<f64>]) -> Vec<(S
 /// stderr for the measured differences.
 #[test]
 fn tss1_feed_over_zenoh_matches_the_equivalent_synthetic_sea() {
+    let _turn = REALTIME.blocking_lock();
     let svc = Serve::start("tss1-synthetic");
     // The TwinCreate example, as the service serves it (the same as the
     // checked-in api/openapi.json: tests/service.rs holds them equal).
@@ -768,6 +780,7 @@ fn tss1_feed_over_zenoh_matches_the_equivalent_synthetic_sea() {
 /// the decoder's reason.
 #[test]
 fn every_mru_format_reaches_a_twin_over_zenoh() {
+    let _turn = REALTIME.blocking_lock();
     let svc = Serve::start("mru-formats");
     let doc = svc.get("/api/v1/openapi.json");
     let example = doc["components"]["schemas"]["TwinCreate"]["example"].clone();

@@ -183,6 +183,14 @@ pub struct Job {
 }
 
 impl Job {
+    /// Paces the run from `at` instead of from now: a transfer's time 0 is
+    /// when it was planned (its feed's epoch), not when its start was
+    /// committed a few milliseconds later; its first batch catches up.
+    pub fn paced_from(mut self, at: Instant) -> Self {
+        self.start = at;
+        self
+    }
+
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         run: Arc<ActiveRun>,

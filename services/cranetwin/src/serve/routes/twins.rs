@@ -400,6 +400,8 @@ struct Launch {
     epoch_s: f64,
     /// The twin's `updated_at` before, to put back on a withdrawal.
     updated_at_ms: i64,
+    /// When the run was planned: its time 0 on the wall clock.
+    planned_at: std::time::Instant,
 }
 
 impl Launch {
@@ -419,7 +421,8 @@ impl Launch {
             self.epoch_s,
             Some(state_key),
             self.scenario.controller.period_s,
-        );
+        )
+        .paced_from(self.planned_at);
         if state.scheduler.submit(job).is_err() {
             state.registry.remove_run(&run_id);
             Launch::take_back(state, twin, &run_id, self.updated_at_ms);
@@ -501,6 +504,7 @@ fn launch(
     }
     let scenario = plan::transfer(&i.spec, &i.current_q, req, &format!("transfer {run_id}"))?;
     let epoch_s = unix_now_s();
+    let planned_at = std::time::Instant::now();
     let live = match &i.spec.motion {
         MotionSource::Zenoh { timeout_s, .. } | MotionSource::Rest { timeout_s, .. } => {
             let newest = i.feed_newest_s;
@@ -590,6 +594,7 @@ fn launch(
         telemetry_every,
         epoch_s,
         updated_at_ms,
+        planned_at,
     })
 }
 

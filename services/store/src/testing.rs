@@ -85,3 +85,18 @@ pub fn rows(i0: usize, n: usize, width: usize) -> Vec<f64> {
     }
     out
 }
+
+/// A second connection to the database at `path` (another process, as far
+/// as SQLite can tell) holding its write lock until it rolls back or is
+/// dropped.
+pub async fn hold_write_lock(path: &Path) -> sqlx::SqliteConnection {
+    use sqlx::Connection;
+    let mut other = sqlx::SqliteConnection::connect(&format!("sqlite://{}", path.display()))
+        .await
+        .expect("a second connection");
+    sqlx::query("BEGIN IMMEDIATE")
+        .execute(&mut other)
+        .await
+        .expect("the write lock");
+    other
+}

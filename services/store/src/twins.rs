@@ -289,19 +289,11 @@ mod tests {
     /// lock is gone.
     #[tokio::test]
     async fn a_write_locked_out_by_another_connection_is_busy_and_changes_nothing() {
-        use sqlx::Connection;
         let db = TempDb::new("twin-busy");
         let store = Store::open(db.path()).await.unwrap();
         store.insert_twin(&new_twin("c1", "mv-a")).await.unwrap();
         let before = store.get_twin("c1").await.unwrap();
-        let mut other =
-            sqlx::SqliteConnection::connect(&format!("sqlite://{}", db.path().display()))
-                .await
-                .unwrap();
-        sqlx::query("BEGIN IMMEDIATE")
-            .execute(&mut other)
-            .await
-            .unwrap();
+        let mut other = super::super::testing::hold_write_lock(db.path()).await;
         let renamed = TwinUpdate {
             name: Some("renamed".into()),
             ..Default::default()

@@ -1055,7 +1055,6 @@ mod tests {
     /// A run withdrawn after its start was committed ends `cancelled`.
     #[tokio::test]
     async fn a_busy_database_keeps_the_batch_and_a_withdrawn_run_leaves_nothing() {
-        use sqlx::Connection;
         let (db, store) = open("writer-busy").await;
         let w = Writer::spawn(store.clone());
         w.run_started(new_run("kept", None, 2, RunStatus::Running))
@@ -1063,14 +1062,7 @@ mod tests {
         w.run_started(new_run("late", None, 2, RunStatus::Running))
             .unwrap();
         w.flush().await.unwrap();
-        let mut other =
-            sqlx::SqliteConnection::connect(&format!("sqlite://{}", db.path().display()))
-                .await
-                .unwrap();
-        sqlx::query("BEGIN IMMEDIATE")
-            .execute(&mut other)
-            .await
-            .unwrap();
+        let mut other = super::super::testing::hold_write_lock(db.path()).await;
         w.append_samples("kept", rows(0, 2, 2)).unwrap();
         w.run_started(new_run("gone", None, 2, RunStatus::Running))
             .unwrap();

@@ -2,16 +2,19 @@
 //! decimation to a number of points; as a [`Trajectory`] that serialises
 //! to JSON or writes CSV.
 //!
-//! Decimation is a plain stride over the rows of the window, keeping the
-//! last one: with `n` rows in the window and at most `m` wanted (`m ≥ 2`,
-//! `n > m`), keep rows `0, k, 2k, …` with `k = ⌈(n−1)/(m−1)⌉`, plus row
-//! `n−1`. That is at most `m` rows (`⌊(n−1)/k⌋ ≤ m−1`, and when `k` does
-//! not divide `n−1` strictly less, leaving room for the last row), always
-//! the first and last of the window, evenly spaced in time at a fixed
-//! sample rate, and every value is a recorded one (no averaging), so a
+//! Decimation keeps exactly `m` rows of a window of `n > m` (`m ≥ 2`):
+//! rows `r_j = round(j·(n−1)/(m−1))`, `j = 0 … m−1` (integer arithmetic,
+//! halves rounded down). That is always the first and the last row of the
+//! window, and rows between them spaced `⌊(n−1)/(m−1)⌋` or one more apart,
+//! so at a fixed sample rate the kept rows are evenly spaced in time to
+//! within one sample. Every value is a recorded one (no averaging), so a
 //! decimated row can be looked up in the full trajectory. It can miss a
 //! short peak between kept rows; a client that needs extremes fetches the
 //! window in full. With `m = 1` only the last row is kept.
+//!
+//! (A fixed stride `k = ⌈(n−1)/(m−1)⌉` would keep evenly spaced rows, but
+//! as few as about `m/2` of them when `n` is just over `m`: 1,001 of
+//! 2,001 rows for `m = 2,000`.)
 
 use std::fmt::Write as _;
 use std::io;
@@ -138,18 +141,18 @@ pub struct TrajectoryPlan {
     width: usize,
     /// The window's rows in each chunk: `(seq, first, end)`, in order.
     pieces: Vec<(i64, usize, usize)>,
-    stride: Stride,
+    decimation: Decimation,
 }
 
 impl TrajectoryPlan {
     /// Rows in the window before decimation.
     pub fn total_in_window(&self) -> usize {
-        self.stride.n
+        self.decimation.n
     }
 
     /// Rows the trajectory will hold.
     pub fn rows(&self) -> usize {
-        self.stride.count()
+        self.decimation.kept
     }
 
     /// Values the trajectory will hold (rows × picked channels).
@@ -176,7 +179,7 @@ impl Store {
     /// optional, each widened by [`bound_slack`]), the channels named in
     /// `channels` (all if `None`; `t_s` is always included, first; order as
     /// given, repeats ignored), and at most `max_points` rows (module docs:
-    /// stride decimation).
+    /// decimation).
     ///
     /// Plans the window from the chunk index, then copies the planned rows
     /// reading [`CHUNKS_PER_READ`] chunks at a time, all in one read
@@ -304,7 +307,7 @@ async fn plan_on(
         pick,
         width,
         pieces,
-        stride: Stride::new(n, max_points),
+        decimation: Decimation::new(n, max_points),
     })
 }
 
@@ -314,7 +317,7 @@ async fn read_on(
     conn: &mut SqliteConnection,
     plan: &TrajectoryPlan,
 ) -> Result<Trajectory, StoreError> {
-    let keep = plan.stride;
+    let mut keep = plan.decimation.cursor();
     let mut data = Vec::with_capacity(plan.values());
     let (Some(&(first_seq, ..)), Some(&(last_seq, ..))) = (plan.pieces.first(), plan.pieces.last())
     else {
@@ -353,10 +356,10 @@ async fn read_on(
         }
         next_seq = batch_last + 1;
     }
-    if i != plan.stride.n {
+    if i != plan.decimation.n {
         return Err(StoreError::Corrupt(format!(
             "run '{}': {i} rows read where the index gave {}",
-            plan.run_id, plan.stride.n
+            plan.run_id, plan.decimation.n
         )));
     }
     Ok(plan.trajectory(data))
@@ -367,8 +370,8 @@ impl TrajectoryPlan {
         Trajectory {
             columns: self.columns.clone(),
             data,
-            decimated: self.stride.decimates(),
-            total_in_window: self.stride.n,
+            decimated: self.decimation.decimates(),
+            total_in_window: self.decimation.n,
         }
     }
 }
@@ -411,57 +414,75 @@ fn pick_channels(
     Ok(pick)
 }
 
-/// Which rows of an `n`-row window decimation keeps (module docs).
+/// Which rows of an `n`-row window decimation keeps (module docs): the
+/// `kept` rows `row(0) < row(1) < … < row(kept − 1)`.
 #[derive(Debug, Clone, Copy)]
-struct Stride {
+struct Decimation {
     n: usize,
-    k: usize,
-    only_last: bool,
+    kept: usize,
 }
 
-impl Stride {
-    fn new(n: usize, max_points: Option<usize>) -> Stride {
-        match max_points {
-            Some(m) if n > m && m == 1 => Stride {
-                n,
-                k: n,
-                only_last: true,
-            },
-            Some(m) if n > m => Stride {
-                n,
-                k: (n - 1).div_ceil(m - 1),
-                only_last: false,
-            },
-            _ => Stride {
-                n,
-                k: 1,
-                only_last: false,
-            },
-        }
+impl Decimation {
+    fn new(n: usize, max_points: Option<usize>) -> Decimation {
+        let kept = match max_points {
+            Some(m) if n > m => m,
+            _ => n,
+        };
+        Decimation { n, kept }
     }
 
     /// Whether rows of the window are left out.
     fn decimates(&self) -> bool {
-        self.k > 1 || self.only_last
+        self.kept < self.n
     }
 
-    fn keeps(&self, i: usize) -> bool {
-        if self.only_last {
-            i + 1 == self.n
-        } else {
-            i.is_multiple_of(self.k) || i + 1 == self.n
+    /// The window row of kept row `j < kept`.
+    fn row(&self, j: usize) -> usize {
+        match self.kept {
+            k if k == self.n => j,
+            1 => self.n - 1,
+            k => {
+                // u128: j·(n−1) stays exact for any window.
+                let (j, span, gaps) = (j as u128, (self.n - 1) as u128, (k - 1) as u128);
+                ((j * span + gaps / 2) / gaps) as usize
+            }
         }
     }
 
-    fn count(&self) -> usize {
-        if self.n == 0 {
-            0
-        } else if self.only_last {
-            1
-        } else {
-            let strided = (self.n - 1) / self.k + 1;
-            strided + usize::from(!(self.n - 1).is_multiple_of(self.k))
+    /// The kept rows' window indices, in order, for a reader that visits
+    /// the window's rows one by one.
+    fn cursor(self) -> DecimationCursor {
+        DecimationCursor {
+            d: self,
+            j: 0,
+            next: if self.kept == 0 {
+                usize::MAX
+            } else {
+                self.row(0)
+            },
         }
+    }
+}
+
+struct DecimationCursor {
+    d: Decimation,
+    j: usize,
+    next: usize,
+}
+
+impl DecimationCursor {
+    /// Whether window row `i` is kept; called for `i = 0, 1, 2, …`.
+    fn keeps(&mut self, i: usize) -> bool {
+        if i != self.next {
+            return false;
+        }
+        self.j += 1;
+        self.next = if self.j < self.d.kept {
+            self.d.row(self.j)
+        } else {
+            usize::MAX
+        };
+        true
     }
 }
 
@@ -472,33 +493,58 @@ mod tests {
     use super::*;
 
     #[test]
-    fn stride_keeps_at_most_m_rows_with_first_and_last() {
-        for n in 0..200 {
-            for m in 1..60 {
-                let s = Stride::new(n, Some(m));
-                let kept: Vec<usize> = (0..n).filter(|&i| s.keeps(i)).collect();
-                assert_eq!(kept.len(), s.count(), "n={n} m={m}");
-                assert!(kept.len() <= m, "n={n} m={m}: {}", kept.len());
-                if n > 0 {
-                    assert_eq!(kept.last(), Some(&(n - 1)), "n={n} m={m}");
-                    if m >= 2 {
-                        assert_eq!(kept[0], 0);
-                    }
+    fn decimation_keeps_min_n_m_rows_with_first_and_last_nearly_evenly_spaced() {
+        for n in 0..300 {
+            for m in 1..80 {
+                let d = Decimation::new(n, Some(m));
+                let mut cursor = d.cursor();
+                let kept: Vec<usize> = (0..n).filter(|&i| cursor.keeps(i)).collect();
+                assert_eq!(kept.len(), n.min(m), "n={n} m={m}: exactly min(n, m) rows");
+                assert_eq!(kept.len(), d.kept, "n={n} m={m}");
+                assert_eq!(d.decimates(), n > m, "n={n} m={m}");
+                for (j, &r) in kept.iter().enumerate() {
+                    assert_eq!(d.row(j), r, "n={n} m={m} j={j}");
                 }
+                if n == 0 {
+                    continue;
+                }
+                assert_eq!(kept.last(), Some(&(n - 1)), "n={n} m={m}");
                 if n <= m {
-                    assert_eq!(kept.len(), n, "no decimation needed");
+                    assert_eq!(kept, (0..n).collect::<Vec<_>>(), "no decimation needed");
+                    continue;
                 }
-                // Evenly spaced apart from the final row.
-                let gaps: Vec<usize> = kept.windows(2).map(|w| w[1] - w[0]).collect();
-                if gaps.len() > 1 {
-                    assert!(gaps[..gaps.len() - 1].iter().all(|&g| g == s.k));
+                if m == 1 {
+                    continue;
                 }
+                assert_eq!(kept[0], 0);
+                // Each kept row is the nearest to its ideal position
+                // j·(n−1)/(m−1) (computed here in floating point).
+                let step = (n - 1) as f64 / (m - 1) as f64;
+                for (j, &r) in kept.iter().enumerate() {
+                    assert!(
+                        (r as f64 - j as f64 * step).abs() <= 0.5 + 1e-9,
+                        "n={n} m={m} j={j}: row {r}, ideal {}",
+                        j as f64 * step
+                    );
+                }
+                // Gaps of ⌊step⌋ or ⌈step⌉ rows.
+                let (lo, hi) = ((n - 1) / (m - 1), (n - 1).div_ceil(m - 1));
+                assert!(
+                    kept.windows(2).all(|w| (lo..=hi).contains(&(w[1] - w[0]))),
+                    "n={n} m={m}"
+                );
             }
         }
-        // The target case: 72,000 rows to 2,000 points.
-        let s = Stride::new(72_000, Some(2000));
-        assert_eq!(s.k, 37);
-        assert_eq!(s.count(), 1947);
+        // The target case: 72,000 rows (an hour at 20 Hz) to 2,000 points,
+        // and a window just over the limit, where a fixed stride of 2 kept
+        // 1,001 rows.
+        assert_eq!(Decimation::new(72_000, Some(2000)).kept, 2000);
+        let d = Decimation::new(2001, Some(2000));
+        // Row 1000 is nearest 1000 · 2000/1999 = 1000.50025.
+        assert_eq!((d.row(0), d.row(1000), d.row(1999)), (0, 1001, 2000));
+        // Windows far beyond any run stay exact.
+        let huge = Decimation::new(usize::MAX / 2, Some(200_000));
+        assert_eq!(huge.row(199_999), usize::MAX / 2 - 1);
     }
 
     /// A run of `n` rows × `width` written through the writer in appends
@@ -606,7 +652,7 @@ mod tests {
                 .trajectory("r", None, None, None, Some(m))
                 .await
                 .unwrap();
-            assert!(d.len() <= m, "m={m}");
+            assert_eq!(d.len(), m.min(1000), "m={m}");
             assert_eq!(d.decimated, m < 1000, "m={m}");
             assert_eq!(d.total_in_window, 1000);
             assert_eq!(d.rows().last(), full.rows().last(), "m={m}: last row kept");
@@ -620,8 +666,12 @@ mod tests {
             .trajectory("r", None, None, None, Some(100))
             .await
             .unwrap();
-        // k = ceil(999/99) = 11: rows 0, 11, ..., 990, then 999.
-        let expect: Vec<usize> = (0..1000).step_by(11).chain([999]).collect();
+        // The rows nearest j · 999/99 = j · 111/11 (never a tie): 0, 10,
+        // 20, 30, 40, 50, 61, …, 999; a fixed stride would give 91 rows.
+        let expect: Vec<usize> = (0..100)
+            .map(|j| (f64::from(j) * 111.0 / 11.0).round() as usize)
+            .collect();
+        assert_eq!(&expect[..7], [0, 10, 20, 30, 40, 50, 61]);
         let got: Vec<usize> = d.rows().map(|r| (r[0] * 20.0).round() as usize).collect();
         assert_eq!(got, expect);
 

@@ -281,7 +281,8 @@ pub struct TrajectoryQuery {
     pub from: Option<f64>,
     /// Window end, s.
     pub to: Option<f64>,
-    /// Keep at most this many samples (stride decimation, last kept).
+    /// Keep at most this many samples: exactly this many of a longer window,
+    /// its first and last among them, nearly evenly spaced (recorded rows only).
     #[param(minimum = 1, maximum = 200000)]
     pub max_points: Option<usize>,
     /// Comma-separated channel names; `t_s` is always first.

@@ -8,7 +8,7 @@ use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use common::service::{free_port, Scratch, Service};
+use common::service::{free_port, Scratch, Service, WriteLock};
 use serde_json::{json, Value};
 
 fn root() -> std::path::PathBuf {
@@ -552,26 +552,7 @@ fn a_database_locked_by_another_process_is_busy_and_changes_nothing() {
         &moving,
         &json!({"target": {"y": 3.0}, "planner": {"kind": "smooth_step", "duration_s": 2.0}, "settle_s": 0.5}),
     );
-    let mut locker = std::process::Command::new("python3")
-        .arg("-c")
-        .arg(
-            "import sqlite3, sys\n\
-             c = sqlite3.connect(sys.argv[1], isolation_level=None)\n\
-             c.execute('BEGIN IMMEDIATE')\n\
-             print('locked', flush=True)\n\
-             sys.stdin.read()\n\
-             c.execute('ROLLBACK')\n",
-        )
-        .arg(&svc.db)
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .expect("python3");
-    let mut line = String::new();
-    BufReader::new(locker.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    assert_eq!(line.trim(), "locked");
+    let lock = WriteLock::hold(&svc.db);
 
     let transfer = json!({"target": {"y": 2.0}, "planner": {"kind": "smooth_step", "duration_s": 1.0}, "settle_s": 0.5});
     // Each waits out the busy timeout (5 s) before it is refused.
@@ -619,8 +600,7 @@ fn a_database_locked_by_another_process_is_busy_and_changes_nothing() {
     // The second twin's run, and none of the refused ones.
     assert_eq!(svc.metric("cranetwin_runs_started_total"), 1.0);
 
-    drop(locker.stdin.take());
-    assert!(locker.wait().unwrap().success());
+    lock.release();
     let r = svc.send(
         "PATCH",
         &format!("/api/v1/twins/{twin}"),
@@ -670,6 +650,74 @@ fn a_database_locked_by_another_process_is_busy_and_changes_nothing() {
     let svc = Service::start(&dir.0, &db, free_port());
     let again = svc.get(&format!("/api/v1/twins/{moving}")).json();
     assert_eq!(again["current_q"], moved["current_q"]);
+    assert_eq!(again["state"], "idle");
+}
+
+/// A run that ends while another process holds the database's write
+/// lock waits to store its twin's end; a PATCH sent meanwhile waits too.
+/// When the lock frees, both are stored, in an order that keeps the
+/// change: after a restart the twin has the PATCH's planning defaults and
+/// the run's end position.
+#[test]
+fn a_change_sent_while_a_run_end_waits_for_a_locked_database_is_kept() {
+    let dir = Scratch::new("locked-change");
+    let db = dir.0.join("cranetwin.db");
+    let svc = Service::start(&dir.0, &db, free_port());
+    let twin = create_twin(&svc, &gantry_twin(json!({"kind": "still"})));
+    let path = format!("/api/v1/twins/{twin}");
+    let before = svc.get(&path).json();
+    let run = start_transfer(
+        &svc,
+        &twin,
+        &json!({"target": {"y": 2.5}, "planner": {"kind": "smooth_step", "duration_s": 1.0}, "settle_s": 0.2}),
+    );
+    let lock = WriteLock::hold(&svc.db);
+    // The run ends under the lock: idle in memory, then (once the run's
+    // end has waited for the writer's commit) the payload at rest, while
+    // the twin's end waits to be stored.
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let ended = loop {
+        let doc = svc.get(&path).json();
+        // gantry_2d: q = [x, l, θ].
+        if doc["state"] == "idle" && doc["current_q"][2] == 0.0 {
+            break doc;
+        }
+        assert!(Instant::now() < deadline, "the run did not end: {doc}");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert_ne!(ended["current_q"], before["current_q"], "the crane moved");
+    // Let the twin's end try (and wait out) the lock a while.
+    std::thread::sleep(Duration::from_secs(1));
+    let planning = json!({"planner": {"kind": "smooth_step", "duration_s": 3.5}, "settle_s": 1.5, "sway_reference": "zero"});
+    let url = format!("{}{path}", svc.base);
+    let body = json!({ "planning": planning }).to_string();
+    let patch = std::thread::spawn(move || {
+        match ureq::patch(&url)
+            .header("content-type", "application/json")
+            .send(&body)
+        {
+            Ok(mut r) => (r.status().as_u16(), r.body_mut().read_to_string().unwrap()),
+            Err(ureq::Error::StatusCode(c)) => (c, String::new()),
+            Err(e) => panic!("PATCH: {e}"),
+        }
+    });
+    // The PATCH is waiting (for the lock) when the lock goes.
+    std::thread::sleep(Duration::from_millis(500));
+    lock.release();
+    let (status, text) = patch.join().unwrap();
+    assert_eq!(status, 200, "{text}");
+    let changed = svc.get(&path).json();
+    assert_eq!(changed["planning"], planning, "{changed}");
+    assert_eq!(changed["current_q"], ended["current_q"], "{changed}");
+    assert_eq!(
+        svc.wait_run(&run, Duration::from_secs(30))["status"],
+        "finished"
+    );
+    assert_eq!(svc.terminate(), 0);
+    let svc = Service::start(&dir.0, &db, free_port());
+    let again = svc.get(&path).json();
+    assert_eq!(again["planning"], planning, "the change was lost: {again}");
+    assert_eq!(again["current_q"], ended["current_q"], "{again}");
     assert_eq!(again["state"], "idle");
 }
 
@@ -1593,7 +1641,9 @@ fn trajectories_come_as_json_and_csv_with_windows_channels_and_decimation() {
     let d = svc
         .get(&format!("/api/v1/runs/{run}/trajectory?max_points=10"))
         .json();
-    assert!(d["rows"].as_array().unwrap().len() <= 10 && d["decimated"] == true);
+    // Exactly max_points rows, the first and the last of the run among them.
+    assert!(d["rows"].as_array().unwrap().len() == 10 && d["decimated"] == true);
+    assert_eq!(d["rows"][0][0], 0.0);
     assert_eq!(d["rows"].as_array().unwrap().last().unwrap()[0], 5.0);
     let csv = svc.get(&format!(
         "/api/v1/runs/{run}/trajectory?format=csv&channels=y"

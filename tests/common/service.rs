@@ -360,3 +360,50 @@ impl Drop for Service {
         let _ = self.child.wait();
     }
 }
+
+/// Another process (python's sqlite3) holding a database's write lock
+/// (`BEGIN IMMEDIATE`) until it is released or dropped.
+pub struct WriteLock(Option<Child>);
+
+impl WriteLock {
+    /// Returns once the lock is held.
+    pub fn hold(db: &Path) -> WriteLock {
+        let mut child = Command::new("python3")
+            .arg("-c")
+            .arg(
+                "import sqlite3, sys\n\
+                 c = sqlite3.connect(sys.argv[1], isolation_level=None)\n\
+                 c.execute('BEGIN IMMEDIATE')\n\
+                 print('locked', flush=True)\n\
+                 sys.stdin.read()\n\
+                 c.execute('ROLLBACK')\n",
+            )
+            .arg(db)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .spawn()
+            .expect("python3");
+        let mut line = String::new();
+        BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        assert_eq!(line.trim(), "locked");
+        WriteLock(Some(child))
+    }
+
+    /// Lets the lock go and waits for the holder to end.
+    pub fn release(mut self) {
+        let mut child = self.0.take().unwrap();
+        drop(child.stdin.take());
+        assert!(child.wait().unwrap().success());
+    }
+}
+
+impl Drop for WriteLock {
+    fn drop(&mut self) {
+        if let Some(mut child) = self.0.take() {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+}

@@ -400,43 +400,43 @@ async fn lifecycle(state: Arc<AppState>, mut ended: mpsc::UnboundedReceiver<RunE
         })
         .to_string();
         let Some(twin) = e.twin else { continue };
-        let (spec_json, twin_state, fault) = {
-            let mut i = twin.lock();
+        if e.final_q.is_some() {
             // An idle twin's payload hangs at rest.
-            if e.final_q.is_some() {
-                if let Ok(plant) = i.spec.model.build() {
-                    let kinds: Vec<CoordinateKind> =
-                        plant.coordinates().iter().map(|c| c.kind).collect();
-                    for (q, k) in i.current_q.iter_mut().zip(kinds) {
-                        if k == CoordinateKind::SwingAngle {
-                            *q = 0.0;
-                        }
+            let mut i = twin.lock();
+            if let Ok(plant) = i.spec.model.build() {
+                let kinds: Vec<CoordinateKind> =
+                    plant.coordinates().iter().map(|c| c.kind).collect();
+                for (q, k) in i.current_q.iter_mut().zip(kinds) {
+                    if k == CoordinateKind::SwingAngle {
+                        *q = 0.0;
                     }
                 }
             }
-            let stored = StoredTwin {
-                spec: i.spec.clone(),
-                current_q: i.current_q.clone(),
-            };
-            (
-                serde_json::to_string(&stored).unwrap_or_default(),
-                i.state,
-                i.fault_reason.clone(),
-            )
-        };
-        let update = store::TwinUpdate {
-            spec_json: Some(spec_json),
-            state: Some(store_state(twin_state)),
-            fault_reason: fault,
-            ..Default::default()
-        };
+        }
         // A database another process keeps locked is waited for, as the
         // writer waits with the run's samples and end (each attempt waits
         // out the busy timeout), so that a restart finds the twin where
-        // the run left it.
+        // the run left it. Each attempt stores the twin as it is then, in
+        // its turn: a PATCH made while this waited is kept, not overwritten.
         let since = Instant::now();
         loop {
-            match state.store.update_twin(&twin.id, &update).await {
+            let turn = twin.document_writes.lock().await;
+            let update = {
+                let i = twin.lock();
+                let stored = StoredTwin {
+                    spec: i.spec.clone(),
+                    current_q: i.current_q.clone(),
+                };
+                store::TwinUpdate {
+                    spec_json: Some(serde_json::to_string(&stored).unwrap_or_default()),
+                    state: Some(store_state(i.state)),
+                    fault_reason: i.fault_reason.clone(),
+                    ..Default::default()
+                }
+            };
+            let stored = state.store.update_twin(&twin.id, &update).await;
+            drop(turn);
+            match stored {
                 Err(err)
                     if err.is_busy()
                         && since.elapsed() < store::HOLD_WHILE_BUSY

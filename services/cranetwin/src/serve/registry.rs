@@ -77,6 +77,12 @@ pub struct TwinEntry {
     /// twin's document: a fleet view of hundreds of twins needs no stream
     /// per twin.
     latest: [AtomicU64; 3],
+    /// Held by whoever stores this twin's document (spec, position, state)
+    /// from memory: a PATCH from its store write to its change in memory,
+    /// a run's end from reading the twin to its write. A write that waited
+    /// for a locked database therefore cannot overwrite a newer one with
+    /// what it read before it waited.
+    pub document_writes: tokio::sync::Mutex<()>,
 }
 
 /// A message of a twin's live stream.
@@ -121,6 +127,7 @@ impl TwinEntry {
             }),
             live,
             latest: [const { AtomicU64::new(NO_SAMPLE) }; 3],
+            document_writes: tokio::sync::Mutex::new(()),
         }
     }
 

@@ -217,6 +217,10 @@ pub async fn update(
         .map_err(|e| ApiError::Internal(format!("the change of the twin failed: {e}")))?
 }
 
+/// How long a PATCH waits for another write of the twin's document (a
+/// run's end waiting for a locked database) before it is `503`.
+const DOCUMENT_TURN_WAIT: std::time::Duration = std::time::Duration::from_secs(10);
+
 /// The part of a PATCH after the twin is marked `changing`: validate,
 /// subscribe a new source, store, then change the twin in memory.
 async fn change(
@@ -260,7 +264,18 @@ async fn change(
             .map_err(ApiError::Internal)?;
     }
     // The store first: a change it does not keep is not made (a restart
-    // would bring back what the store holds).
+    // would bring back what the store holds). The twin's document is
+    // written by one writer at a time (a run's end may be waiting out a
+    // locked database with it).
+    let turn = tokio::time::timeout(DOCUMENT_TURN_WAIT, twin.document_writes.lock()).await;
+    let Ok(_turn) = turn else {
+        if motion_changed {
+            let _ = state.bus.attach_for(twin, &old_motion);
+        }
+        return Err(ApiError::Busy(format!(
+            "the end of twin {id}'s last run is still waiting for the database; nothing was changed"
+        )));
+    };
     let stored = state
         .store
         .update_twin(

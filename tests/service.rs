@@ -721,6 +721,61 @@ fn a_change_sent_while_a_run_end_waits_for_a_locked_database_is_kept() {
     assert_eq!(again["state"], "idle");
 }
 
+/// `max_twins` bounds the twins a service hosts: one more is `409` naming
+/// the key, with nothing stored; concurrent creates never go past it; a
+/// deleted twin frees its place; a restart with a lower limit keeps the
+/// twins it has.
+#[test]
+fn the_twins_a_service_hosts_are_bounded_by_max_twins() {
+    let dir = Scratch::new("max-twins");
+    let db = dir.0.join("cranetwin.db");
+    let svc = Service::start_with(&dir.0, &db, free_port(), None, Some("max_twins = 3\n"));
+    let spec = gantry_twin(json!({"kind": "still"}));
+    let first = create_twin(&svc, &spec);
+    create_twin(&svc, &spec);
+    // Six at once for the one place left.
+    let url = format!("{}/api/v1/twins", svc.base);
+    let body = spec.to_string();
+    let racing: Vec<_> = (0..6)
+        .map(|_| {
+            let (url, body) = (url.clone(), body.clone());
+            std::thread::spawn(move || {
+                match ureq::post(&url)
+                    .header("content-type", "application/json")
+                    .send(&body)
+                {
+                    Ok(r) => r.status().as_u16(),
+                    Err(ureq::Error::StatusCode(c)) => c,
+                    Err(e) => panic!("create: {e}"),
+                }
+            })
+        })
+        .collect();
+    let mut statuses: Vec<u16> = racing.into_iter().map(|t| t.join().unwrap()).collect();
+    statuses.sort_unstable();
+    assert_eq!(statuses, [201, 409, 409, 409, 409, 409]);
+    let count = |svc: &Service| svc.get("/api/v1/twins").json()["total"].clone();
+    assert_eq!(count(&svc), 3);
+    let r = svc.post("/api/v1/twins", &spec);
+    assert_eq!(r.status, 409, "{}", r.text);
+    assert_eq!(r.content_type, "application/problem+json");
+    let detail = r.json()["detail"].as_str().unwrap().to_string();
+    assert!(
+        detail.contains("max_twins") && detail.contains('3'),
+        "{detail}"
+    );
+    assert_eq!(count(&svc), 3);
+    // A deleted twin frees its place.
+    assert_eq!(svc.delete(&format!("/api/v1/twins/{first}")).status, 204);
+    create_twin(&svc, &spec);
+    assert_eq!(svc.post("/api/v1/twins", &spec).status, 409);
+    assert_eq!(svc.terminate(), 0);
+    // A lower limit keeps what is there, and takes no more.
+    let svc = Service::start_with(&dir.0, &db, free_port(), None, Some("max_twins = 1\n"));
+    assert_eq!(count(&svc), 3);
+    assert_eq!(svc.post("/api/v1/twins", &spec).status, 409);
+}
+
 #[test]
 fn values_that_could_never_run_are_refused_when_given() {
     let (_dir, svc) = start("never");

@@ -15,7 +15,7 @@ use serde::Deserialize;
 pub struct ServeArgs {
     /// A TOML file with any of: listen, db, zenoh_config, token, workers,
     /// max_body_bytes, header_read_timeout_s, max_connections,
-    /// max_simulations, trajectory_budget_values.
+    /// max_simulations, max_twins, trajectory_budget_values.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// HTTP address [default: 127.0.0.1:8080].
@@ -45,6 +45,7 @@ struct FileConfig {
     header_read_timeout_s: Option<f64>,
     max_connections: Option<usize>,
     max_simulations: Option<usize>,
+    max_twins: Option<usize>,
     trajectory_budget_values: Option<usize>,
 }
 
@@ -64,6 +65,8 @@ pub struct ServeConfig {
     pub max_connections: usize,
     /// Simulations (`POST /api/v1/simulations`) running at once.
     pub max_simulations: usize,
+    /// Twins the service hosts; creating one more is `409`.
+    pub max_twins: usize,
     /// Values (rows × channels) the trajectory answers in flight may hold
     /// together; one answer takes at most this many.
     pub trajectory_budget_values: usize,
@@ -82,6 +85,12 @@ pub const DEFAULT_MAX_CONNECTIONS: usize = 512;
 /// first): this many at once each still get a useful slice of two cores,
 /// and a script that posts in a loop cannot queue work without end.
 pub const DEFAULT_MAX_SIMULATIONS: usize = 64;
+/// Several times what two cores keep in real time (300-500 running twins
+/// of the capacity bench), for fleets of mostly idle twins; bounded
+/// because each twin holds its document and feed buffers in memory (a
+/// replayed series up to `max_body_bytes`), and a script that creates in a
+/// loop must not take the service's memory.
+pub const DEFAULT_MAX_TWINS: usize = 2_000;
 /// Two of the largest answers (2·10⁷ values each), 320 MB as f64: a burst
 /// of large fetches queues instead of taking the service's memory.
 pub const DEFAULT_TRAJECTORY_BUDGET_VALUES: usize = 40_000_000;
@@ -161,6 +170,10 @@ impl ServeConfig {
                 "max_simulations must be 1 to 4096, got {max_simulations}"
             ));
         }
+        let max_twins = file.max_twins.unwrap_or(DEFAULT_MAX_TWINS);
+        if !(1..=100_000).contains(&max_twins) {
+            return Err(format!("max_twins must be 1 to 100000, got {max_twins}"));
+        }
         let trajectory_budget_values = file
             .trajectory_budget_values
             .unwrap_or(DEFAULT_TRAJECTORY_BUDGET_VALUES);
@@ -179,6 +192,7 @@ impl ServeConfig {
             header_read_timeout: Duration::from_secs_f64(header_read_timeout_s),
             max_connections,
             max_simulations,
+            max_twins,
             trajectory_budget_values,
         })
     }
@@ -249,6 +263,29 @@ mod tests {
         .unwrap();
         assert_eq!(c.listen.port(), 9);
         assert_eq!(c.workers, 3);
+    }
+
+    #[test]
+    fn limits_out_of_range_are_refused_by_name() {
+        let dir = std::env::temp_dir().join(format!("cranetwin-limits-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("limits.toml");
+        let resolve = |text: &str| {
+            std::fs::write(&f, text).unwrap();
+            ServeConfig::resolve(&ServeArgs {
+                config: Some(f.clone()),
+                ..Default::default()
+            })
+        };
+        assert_eq!(resolve("").unwrap().max_twins, DEFAULT_MAX_TWINS);
+        assert_eq!(resolve("max_twins = 7").unwrap().max_twins, 7);
+        for bad in ["max_twins = 0", "max_twins = 100001"] {
+            let e = resolve(bad).unwrap_err();
+            assert!(e.contains("max_twins"), "{bad}: {e}");
+        }
+        let e = resolve("max_simulations = 0").unwrap_err();
+        assert!(e.contains("max_simulations"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

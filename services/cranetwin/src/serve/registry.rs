@@ -5,7 +5,7 @@
 //! run's locks once per tick).
 
 use std::collections::{BTreeMap, HashMap, VecDeque};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, RwLock};
 
 use cranetwin_api::bus;
@@ -395,7 +395,30 @@ impl ActiveRun {
 #[derive(Debug, Default)]
 pub struct Registry {
     twins: RwLock<BTreeMap<String, Arc<TwinEntry>>>,
+    /// Twins being created (a [`TwinSlot`] each), changed under the write
+    /// lock of `twins`: they count against the limit before they exist.
+    creating: AtomicUsize,
     runs: RwLock<HashMap<String, Arc<ActiveRun>>>,
+}
+
+/// Room for one twin under the limit, from the check to the insert (or
+/// given back when dropped: a create that failed or whose client went).
+pub struct TwinSlot(Arc<Registry>);
+
+impl TwinSlot {
+    /// The twin takes its slot.
+    pub fn fill(self, t: Arc<TwinEntry>) {
+        let mut twins = self.0.twins.write().unwrap_or_else(|p| p.into_inner());
+        twins.insert(t.id.clone(), t);
+        // `self` drops here, with the lock held: the twin and its slot are
+        // never both counted, nor neither.
+    }
+}
+
+impl Drop for TwinSlot {
+    fn drop(&mut self) {
+        self.0.creating.fetch_sub(1, Ordering::AcqRel);
+    }
 }
 
 impl Registry {
@@ -405,6 +428,18 @@ impl Registry {
             .unwrap_or_else(|p| p.into_inner())
             .get(id)
             .cloned()
+    }
+
+    /// Room for one more twin, if the twins there and being created are
+    /// fewer than `max`; else how many there are.
+    pub fn reserve_twin(self: &Arc<Self>, max: usize) -> Result<TwinSlot, usize> {
+        let twins = self.twins.write().unwrap_or_else(|p| p.into_inner());
+        let taken = twins.len() + self.creating.load(Ordering::Acquire);
+        if taken >= max {
+            return Err(taken);
+        }
+        self.creating.fetch_add(1, Ordering::AcqRel);
+        Ok(TwinSlot(self.clone()))
     }
 
     pub fn insert_twin(&self, t: Arc<TwinEntry>) {

@@ -26,7 +26,7 @@ use super::{ApiJson, ApiQuery, AppStateRef};
 use crate::serve::error::ApiError;
 use crate::serve::plan;
 use crate::serve::recorded;
-use crate::serve::registry::{track_sample, StoredTwin, TwinEntry};
+use crate::serve::registry::{track_sample, StoredTwin, TwinEntry, TwinSlot};
 use crate::serve::scheduler::Job;
 use crate::serve::store_state;
 use cranetwin_store::{self as store, new_id, now_ms, NewRun, NewTwin, RunKind, TwinFilter};
@@ -48,12 +48,33 @@ fn stored_json(spec: &TwinCreate, q: &[f64]) -> String {
 
 /// Create a twin.
 #[utoipa::path(post, path = "/api/v1/twins", tag = "twins", request_body = TwinCreate,
-    responses((status = 201, body = Twin), (status = 400, body = Problem), (status = 422, body = Problem), (status = 503, body = Problem, description = "The database is busy (another process holds its write lock; with `Retry-After`) or the service is stopping; nothing was changed.")))]
+    responses((status = 201, body = Twin), (status = 400, body = Problem), (status = 409, body = Problem, description = "The service hosts `max_twins` twins (2000 by default); nothing was changed."), (status = 422, body = Problem), (status = 503, body = Problem, description = "The database is busy (another process holds its write lock; with `Retry-After`) or the service is stopping; nothing was changed.")))]
 pub async fn create(
     State(state): State<AppStateRef>,
     ApiJson(spec): ApiJson<TwinCreate>,
 ) -> Result<impl IntoResponse, ApiError> {
     plan::validate_twin(&spec, &spec.initial_q)?;
+    let slot = state
+        .registry
+        .reserve_twin(state.config.max_twins)
+        .map_err(|n| {
+            ApiError::Conflict(format!(
+                "the service hosts {n} twins, its limit (max_twins); delete one to create another"
+            ))
+        })?;
+    // Runs to its end even if the client goes away meanwhile: a twin the
+    // store keeps is hosted (or, if the bus refuses it, not stored).
+    tokio::spawn(async move { insert(&state, slot, spec).await })
+        .await
+        .map_err(|e| ApiError::Internal(format!("the creation of the twin failed: {e}")))?
+}
+
+/// Stores the twin, subscribes its source and hosts it in its slot.
+async fn insert(
+    state: &AppStateRef,
+    slot: TwinSlot,
+    spec: TwinCreate,
+) -> Result<(StatusCode, [(header::HeaderName, String); 1], Json<Twin>), ApiError> {
     let id = new_id();
     let rec = state
         .store
@@ -77,7 +98,7 @@ pub async fn create(
         let _ = state.store.delete_twin(&id).await;
         return Err(ApiError::Internal(e));
     }
-    state.registry.insert_twin(entry.clone());
+    slot.fill(entry.clone());
     let location = format!("/api/v1/twins/{id}");
     Ok((
         StatusCode::CREATED,

@@ -1494,6 +1494,102 @@ fn the_workers_busy_time_is_counted() {
 /// says on `/readyz` and `/metrics` that the session is not open, and
 /// once a router comes up on the port it joins it: the twin created
 /// before answers its status query and publishes its telemetry there.
+/// A twin whose stored feed key the bus refuses (a key an older version
+/// let in) comes up faulted with the reason, and stored so: at start-up
+/// with the session open, and when a session that waited for its router
+/// opens later. A PATCH to a good key mends it.
+#[test]
+fn a_stored_feed_key_the_bus_refuses_faults_its_twin_at_start_up_and_at_a_late_open() {
+    let dir = Scratch::new("refused-key");
+    let db = dir.0.join("cranetwin.db");
+    let svc = Service::start(&dir.0, &db, free_port());
+    let good_key = format!("tests/refused/{}", std::process::id());
+    let twin = create_twin(
+        &svc,
+        &gantry_twin(json!({"kind": "zenoh", "key": good_key, "timeout_s": 1.0})),
+    );
+    let path = format!("/api/v1/twins/{twin}");
+    assert_eq!(svc.terminate(), 0);
+    // What an older version might have stored: a key with an empty chunk.
+    let break_key = format!(
+        "UPDATE twins SET spec_json = json_set(spec_json, '$.spec.motion.key', 'a//b'), \
+         state = 'idle', fault_reason = NULL WHERE id = '{twin}'"
+    );
+    let stored = format!("SELECT state, fault_reason FROM twins WHERE id = '{twin}'");
+    common::service::sqlite(&db, &break_key);
+    assert_eq!(common::service::sqlite(&db, &stored).trim(), "idle|");
+
+    // The session is open at start-up.
+    let svc = Service::start(&dir.0, &db, free_port());
+    let doc = svc.get(&path).json();
+    assert_eq!(doc["state"], "faulted", "{doc}");
+    assert!(
+        doc["fault_reason"]
+            .as_str()
+            .unwrap()
+            .contains("cannot subscribe"),
+        "{doc}"
+    );
+    assert_eq!(svc.terminate(), 0);
+    assert!(common::service::sqlite(&db, &stored).starts_with("faulted|feed: cannot subscribe"));
+
+    // A session that waits for its router: the twin waits to be declared.
+    common::service::sqlite(&db, &break_key);
+    let router_port = free_port();
+    let svc = Service::start_client_of(&dir.0, &db, router_port);
+    assert_eq!(svc.get(&path).json()["state"], "idle");
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    rt.block_on(async {
+        let cfg = json!({
+            "mode": "router",
+            "listen": {"endpoints": [format!("tcp/127.0.0.1:{router_port}")]},
+            "connect": {"endpoints": []},
+            "scouting": {"multicast": {"enabled": false}, "gossip": {"enabled": false}},
+        });
+        let router = zenoh::open(zenoh::Config::from_json5(&cfg.to_string()).unwrap())
+            .await
+            .unwrap();
+        let deadline = Instant::now() + Duration::from_secs(20);
+        while svc.metric("cranetwin_zenoh_session_open") != 1.0 {
+            assert!(
+                Instant::now() < deadline,
+                "the service did not join the router"
+            );
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        let doc = svc.get(&path).json();
+        assert_eq!(doc["state"], "faulted", "{doc}");
+        assert!(
+            doc["fault_reason"]
+                .as_str()
+                .unwrap()
+                .contains("cannot subscribe"),
+            "{doc}"
+        );
+        // Stored, not only in memory.
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while !common::service::sqlite(&db, &stored).starts_with("faulted|feed: cannot subscribe") {
+            assert!(Instant::now() < deadline, "the fault was not stored");
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        // Mended by a PATCH to a key the bus takes.
+        let r = svc.send(
+            "PATCH",
+            &path,
+            &json!({"motion": {"kind": "zenoh", "key": good_key, "timeout_s": 1.0}}).to_string(),
+        );
+        assert_eq!(r.status, 200, "{}", r.text);
+        assert_eq!(r.json()["state"], "idle");
+        router.close().await.unwrap();
+    });
+    assert_eq!(svc.terminate(), 0);
+    assert_eq!(common::service::sqlite(&db, &stored).trim(), "idle|");
+}
+
 #[test]
 fn a_service_whose_router_is_not_up_serves_and_joins_it_later() {
     let dir = Scratch::new("late-router");

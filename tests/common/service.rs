@@ -407,3 +407,27 @@ impl Drop for WriteLock {
         }
     }
 }
+
+/// Runs `sql` on `db` from another process (python's sqlite3, as an
+/// operator's shell would) and returns its rows, one line each with the
+/// values separated by `|`.
+pub fn sqlite(db: &Path, sql: &str) -> String {
+    let out = Command::new("python3")
+        .arg("-c")
+        .arg(
+            "import sqlite3, sys\n\
+             c = sqlite3.connect(sys.argv[1], isolation_level=None)\n\
+             for row in c.execute(sys.argv[2]):\n    \
+                 print('|'.join('' if v is None else str(v) for v in row))\n",
+        )
+        .arg(db)
+        .arg(sql)
+        .output()
+        .expect("python3");
+    assert!(
+        out.status.success(),
+        "{sql}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}

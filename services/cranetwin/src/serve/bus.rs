@@ -65,8 +65,17 @@ pub struct Bus {
     waiting: Mutex<HashMap<String, (Arc<TwinEntry>, MotionSource)>>,
 }
 
-/// How the opening of the session ended: `Err` ends the service.
-pub type Opened = tokio::sync::oneshot::Receiver<Result<(), String>>;
+/// How the opening of the session ended: `Err` ends the service; `Ok`
+/// lists the twins attached before it that the bus then refused (they are
+/// faulted in memory; the service stores that).
+pub type Opened = tokio::sync::oneshot::Receiver<Result<Vec<Refused>, String>>;
+
+/// A twin the bus could not declare when its session opened, and why.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Refused {
+    pub twin_id: String,
+    pub reason: String,
+}
 
 /// The session configuration: a file (`--zenoh-config`, `ZENOH_CONFIG`)
 /// or the embedded default (peer on `tcp/127.0.0.1:7447`, no scouting).
@@ -107,8 +116,8 @@ impl Bus {
             };
             match result {
                 Ok(session) => {
-                    opening.opened(session.clone());
-                    let _ = done.send(Ok(()));
+                    let refused = opening.opened(session.clone());
+                    let _ = done.send(Ok(refused));
                     publisher_task(session, rx).await;
                 }
                 Err(e) => {
@@ -124,19 +133,28 @@ impl Bus {
         self.session.get().is_some()
     }
 
-    /// The session is open: declare what waited for it.
-    fn opened(&self, session: Session) {
+    /// The session is open: declare what waited for it. A twin it refuses
+    /// (a feed key stored by an older version) is faulted with the reason,
+    /// as at start-up; it cannot be running (a Zenoh feed has sent nothing
+    /// before the session opened).
+    fn opened(&self, session: Session) -> Vec<Refused> {
         let mut waiting = lock(&self.waiting);
         let _ = self.session.set(session);
+        let mut refused = Vec::new();
         for (id, (twin, motion)) in waiting.drain() {
             if let Err(e) = self.declare(&twin, &motion) {
                 let reason = format!("feed: cannot subscribe: {e}");
                 eprintln!("cranetwin: twin {id}: {reason}");
                 let mut i = twin.lock();
                 i.state = cranetwin_api::rest::TwinState::Faulted;
-                i.fault_reason = Some(reason);
+                i.fault_reason = Some(reason.clone());
+                refused.push(Refused {
+                    twin_id: id,
+                    reason,
+                });
             }
         }
+        refused
     }
 
     /// Declares a twin's queryable and, for a Zenoh feed, its subscriber

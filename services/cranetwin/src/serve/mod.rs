@@ -105,7 +105,8 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
     if let Ok(r) = tokio::time::timeout(BUS_SETTLE, &mut bus_opened).await {
         bus_settled = true;
         match r {
-            Ok(Ok(())) => {}
+            // No twin is attached before they are loaded (below).
+            Ok(Ok(refused)) => debug_assert!(refused.is_empty()),
             Ok(Err(e)) => anyhow::bail!(e),
             Err(_) => anyhow::bail!("zenoh: the session task ended"),
         }
@@ -166,7 +167,18 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
             r = &mut bus_opened, if !bus_settled => {
                 bus_settled = true;
                 match r {
-                    Ok(Ok(())) => eprintln!("cranetwin: the zenoh session is open"),
+                    Ok(Ok(refused)) => {
+                        eprintln!("cranetwin: the zenoh session is open");
+                        // Faulted in memory by the bus; stored so, as at
+                        // start-up, until a PATCH mends them.
+                        for r in refused {
+                            let _ = state.writer.twin_state(
+                                &r.twin_id,
+                                store::TwinState::Faulted,
+                                Some(r.reason),
+                            );
+                        }
+                    }
                     // The session gave up (a client whose `connect.timeout_ms`
                     // ran out): the service stops, as it would at start-up.
                     Ok(Err(e)) => {

@@ -674,9 +674,11 @@ fn tss1_feed_over_zenoh_matches_the_equivalent_synthetic_sea() {
     };
 
     // The bound, per channel. Positions, angles and the sway force follow
-    // the sea's timing: TSS1 has no timestamp, the service stamps arrival
-    // (loopback latency, a few ms), the pose between samples is held or
-    // extrapolated (up to one 20 ms sample period) and the estimator
+    // the sea's timing: TSS1 has no timestamp (the emulator's Zenoh put
+    // carries its sender time, which the service takes; a sensor that
+    // puts none is stamped on arrival), the pose past the newest sample is
+    // extrapolated (one 20 ms sample period, more when samples arrive late
+    // on a loaded host) and the estimator
     // lags (the window of 15 samples spans 0.28 s; its rate noise from
     // the 0.01° steps moves the sway loop as a lag would): DELAY_BUDGET_S
     // = 100 ms covers the three (60 ms was exceeded, ratio 1.19, in one of

@@ -1,6 +1,7 @@
 //! From a live feed's messages to the samples a twin's track takes: the
 //! sensor's format decoded (`cranetwin-mru`), timestamps given to samples
-//! that carry none, missing rates and accelerations estimated, and the
+//! that carry none, missing rates and accelerations estimated (with the
+//! estimator's fitted pose: one local model), and the
 //! heave moved from the MRU to the crane base (`lever_arm`). One pipeline
 //! per twin, kept across runs (an estimator converges on the stream, not on
 //! a run), rebuilt when the twin's motion source changes.
@@ -131,6 +132,17 @@ impl SensorPipeline {
             // their output fills only what the sample does not carry.
             if let Ok(e) = bank.update(s.time_s - origin, values) {
                 if s.rates.is_none() {
+                    // Pose, rate and acceleration of one fitted local
+                    // model. The raw pose between estimated derivatives is
+                    // not a motion: a TSS1 heave quantised to 1 cm steps
+                    // by 1 cm between two samples 20 ms apart whose rates
+                    // say it hardly moves, and the track's Hermite segment
+                    // through them peaks near 0.9 m/s and 140 m/s², which
+                    // the plant takes as the vessel's motion.
+                    s.heave_m = e[0].value;
+                    s.roll_rad = e[1].value;
+                    s.pitch_rad = e[2].value;
+                    s.yaw_rad = e[3].value;
                     s.rates = Some(MotionRates {
                         heave_m_s: e[0].rate,
                         roll_rad_s: e[1].rate,
@@ -177,6 +189,7 @@ fn sample_of(r: &Reading, received_unix_s: f64) -> Result<MotionSample, RejectRe
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::serve::registry::track_sample;
     use cranetwin_api::rest::FeedFormat;
 
     fn tss1_pipeline() -> SensorPipeline {
@@ -217,6 +230,72 @@ mod tests {
         assert!((s.heave_m - 0.25).abs() < 0.006 && (s.roll_rad - 0.02).abs() < 1e-4);
         assert_eq!(out[1].unwrap().time_s, 1000.5);
         assert!(out[2].is_err());
+    }
+
+    /// A TSS1 heave (1 cm steps) of a 0.3 m, 6 s sine at 50 Hz through a
+    /// Savitzky-Golay estimator (window 15), then into a twin's track. The
+    /// sea's peak heave rate is a·ω = 0.31 m/s. With the raw pose beside
+    /// the estimated derivatives, the track's segments reach 0.91 m/s
+    /// where the heave steps by 1 cm; with the estimator's fitted pose,
+    /// 0.57 m/s (what is left is the fit's own noise at the newest sample;
+    /// a longer window smooths more).
+    #[test]
+    fn estimated_rates_come_with_the_estimator_s_pose() {
+        use cranetwin_twin::track::VesselTrack;
+        let sg = serde_json::json!({"kind": "savitzky_golay", "window": 15});
+        let options: SensorOptions = serde_json::from_value(serde_json::json!({
+            "format": "tss1",
+            "rate_estimator": {"heave": sg, "roll": sg, "pitch": sg, "yaw": sg}
+        }))
+        .unwrap();
+        let mut p = SensorPipeline::new(&options).unwrap();
+        let (a, w, dt, epoch) = (0.3, std::f64::consts::TAU / 6.0, 0.02, 1000.0);
+        let mut conditioned = VesselTrack::live(60.0);
+        let mut raw_pose = VesselTrack::live(60.0);
+        for k in 0..500 {
+            let t = k as f64 * dt;
+            let line = cranetwin_mru::encode(
+                cranetwin_mru::Format::Tss1,
+                &Reading {
+                    heave_m: Some(a * (w * t).sin()),
+                    roll_rad: Some(0.0),
+                    pitch_rad: Some(0.0),
+                    ..Default::default()
+                },
+                &Default::default(),
+            );
+            let mut out = Vec::new();
+            p.decode(&line, epoch + t, None, &mut out);
+            let raw = out[0].unwrap();
+            let c = p.condition(raw);
+            conditioned.push(track_sample(&c, epoch)).unwrap();
+            // The raw TSS1 pose with the same estimated derivatives.
+            let mut r = c;
+            r.heave_m = raw.heave_m;
+            raw_pose.push(track_sample(&r, epoch)).unwrap();
+        }
+        // Inside the segments, past the estimator's first window.
+        let peak = |track: &VesselTrack| {
+            (500..9_000)
+                .map(|i| track.measured_at(i as f64 * 1e-3).1[0].abs())
+                .fold(0.0, f64::max)
+        };
+        let (smooth, stepped) = (peak(&conditioned), peak(&raw_pose));
+        assert!(smooth < 0.7, "the track's peak heave rate {smooth} m/s");
+        assert!(
+            stepped > 0.8,
+            "the raw pose's peak heave rate {stepped} m/s"
+        );
+        // And the pose stays on the sea.
+        for i in 500..9_000 {
+            let t = i as f64 * 1e-3;
+            let (pose, ..) = conditioned.measured_at(t);
+            assert!(
+                (pose[0] - a * (w * t).sin()).abs() < 6e-3,
+                "t={t}: {}",
+                pose[0]
+            );
+        }
     }
 
     #[test]

@@ -109,6 +109,47 @@ pub struct SecondOrderSlidingMode<M, const N: usize> {
     una: Vec<usize>,
     /// The nominal `M`, `h` of the last sample.
     shared: Option<SharedTerms<N>>,
+    /// The gains as the sample reads them (see [`Lanes`]).
+    lanes: Lanes<N>,
+}
+
+/// Γ, Λ and the per-input gains on fixed-size arrays (zero past the `m`
+/// inputs), read at every sample and substep without the bounds-checked
+/// indexing of the dynamic matrices; `Ξ_M + η` and `2Ψ_M + η` summed once,
+/// the same sums the substeps made, so the control is bit for bit the
+/// same.
+#[derive(Debug, Clone)]
+struct Lanes<const N: usize> {
+    gamma: [[f64; N]; MAXA],
+    lambda: [[f64; N]; MAXA],
+    lambda_w: [f64; MAXA],
+    /// `Ξ_M + η` of (6.17).
+    xi_eta: [f64; MAXA],
+    /// `2Ψ_M + η` of (6.18).
+    psi_eta: [f64; MAXA],
+}
+
+impl<const N: usize> Lanes<N> {
+    fn of(g: &SecondOrderGains) -> Self {
+        let m = g.lambda_w.len();
+        let mut l = Lanes {
+            gamma: [[0.0; N]; MAXA],
+            lambda: [[0.0; N]; MAXA],
+            lambda_w: [0.0; MAXA],
+            xi_eta: [0.0; MAXA],
+            psi_eta: [0.0; MAXA],
+        };
+        for i in 0..m {
+            for n in 0..N {
+                l.gamma[i][n] = g.gamma[(i, n)];
+                l.lambda[i][n] = g.lambda[(i, n)];
+            }
+            l.lambda_w[i] = g.lambda_w[i];
+            l.xi_eta[i] = g.xi_m[i] + g.eta[i];
+            l.psi_eta[i] = 2.0 * g.psi_m[i] + g.eta[i];
+        }
+        l
+    }
 }
 
 /// `if c { a } else { b }` by bit masks, so that it stays branch-free
@@ -174,8 +215,10 @@ impl<M: CraneModel<N>, const N: usize> SecondOrderSlidingMode<M, N> {
             return Err("boundary_layer: must be non-negative".into());
         }
         let sigma_m = sm.clone();
+        let lanes = Lanes::of(&gains);
         Ok(Self {
             model,
+            lanes,
             gains,
             u: DVector::zeros(m),
             w: DVector::zeros(m),
@@ -290,11 +333,12 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
                 }
             }
         }
+        let lanes = &self.lanes;
         let mut s = [0.0; MAXA];
         for (i, si) in s.iter_mut().enumerate().take(ma) {
             let mut v = 0.0;
             for n in 0..N {
-                v += g_.gamma[(i, n)] * ed[n] + g_.lambda[(i, n)] * e[n];
+                v += lanes.gamma[i][n] * ed[n] + lanes.lambda[i][n] * e[n];
             }
             *si = v;
         }
@@ -310,7 +354,7 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
             for c in 0..ma {
                 let mut v = 0.0;
                 for n in 0..N {
-                    v += g_.gamma[(i, n)] * qdd_per_u[(n, c)];
+                    v += lanes.gamma[i][n] * qdd_per_u[(n, c)];
                 }
                 gmat[(i, c)] = v;
             }
@@ -335,7 +379,7 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
         let extremal = matches!(g_.sigma_m, SigmaM::Extremal(_));
         for (i, si) in s.iter().enumerate().take(ma) {
             self.sigma[i] = si - self.w[i];
-            self.s_w[i] = self.w_dot[i] + g_.lambda_w[i] * self.w[i];
+            self.s_w[i] = self.w_dot[i] + lanes.lambda_w[i] * self.w[i];
         }
         if h > 0.0 {
             // The substeps on stack arrays: `substeps` (20 in the thesis
@@ -377,9 +421,9 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
                     sig_dir[i] = select(moved, dir, sig_dir[i]);
                     sig[i] = sigma;
                     sig_prev[i] = sigma;
-                    s_w[i] = w_dot[i] + g_.lambda_w[i] * w[i];
-                    rhs[i] = -g_.lambda_w[i] * w_dot[i]
-                        - (g_.xi_m[i] + g_.eta[i]) * switching(s_w[i], g_.boundary_layer);
+                    s_w[i] = w_dot[i] + lanes.lambda_w[i] * w[i];
+                    rhs[i] = -lanes.lambda_w[i] * w_dot[i]
+                        - lanes.xi_eta[i] * switching(s_w[i], g_.boundary_layer);
                 }
                 for i in 0..ma {
                     // u̇ = G⁻¹ rhs, summed in the order of a matrix-vector
@@ -391,8 +435,7 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
                     u[i] += h * du;
                 }
                 for i in 0..ma {
-                    let v =
-                        (2.0 * g_.psi_m[i] + g_.eta[i]) * switching(sig[i] - 0.5 * sig_m[i], 0.0);
+                    let v = lanes.psi_eta[i] * switching(sig[i] - 0.5 * sig_m[i], 0.0);
                     w[i] += h * w_dot[i];
                     w_dot[i] += h * v;
                 }

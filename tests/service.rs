@@ -1373,12 +1373,7 @@ fn zenoh_carries_telemetry_events_status_and_a_live_feed() {
     let doc = svc.get(&format!("/api/v1/twins/{twin}")).json();
     let feed_key = doc["keys"]["feed"].as_str().unwrap().to_string();
     assert_eq!(feed_key, "vessels/mv-zenoh/motion");
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
-    rt.block_on(async {
+    test_runtime().block_on(async {
         // A second session, a peer that connects to the service over TCP.
         let cfg = cranetwin_api::bus::peer_config(&[], std::slice::from_ref(&svc.zenoh_endpoint));
         let session = zenoh::open(zenoh::Config::from_json5(&cfg.to_string()).unwrap()).await.unwrap();
@@ -1494,6 +1489,39 @@ fn the_workers_busy_time_is_counted() {
 /// says on `/readyz` and `/metrics` that the session is not open, and
 /// once a router comes up on the port it joins it: the twin created
 /// before answers its status query and publishes its telemetry there.
+/// A runtime for the tests' own Zenoh sessions.
+fn test_runtime() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap()
+}
+
+/// The router a client service waits for comes up: a Zenoh session in
+/// router mode on `port`, loopback only, no scouting. Returns once the
+/// service has joined it.
+async fn router_joined_by(svc: &Service, port: u16) -> zenoh::Session {
+    let cfg = json!({
+        "mode": "router",
+        "listen": {"endpoints": [format!("tcp/127.0.0.1:{port}")]},
+        "connect": {"endpoints": []},
+        "scouting": {"multicast": {"enabled": false}, "gossip": {"enabled": false}},
+    });
+    let router = zenoh::open(zenoh::Config::from_json5(&cfg.to_string()).unwrap())
+        .await
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while svc.metric("cranetwin_zenoh_session_open") != 1.0 {
+        assert!(
+            Instant::now() < deadline,
+            "the service did not join the router"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    router
+}
+
 /// A twin whose stored feed key the bus refuses (a key an older version
 /// let in) comes up faulted with the reason, and stored so: at start-up
 /// with the session open, and when a session that waited for its router
@@ -1520,16 +1548,14 @@ fn a_stored_feed_key_the_bus_refuses_faults_its_twin_at_start_up_and_at_a_late_o
     assert_eq!(common::service::sqlite(&db, &stored).trim(), "idle|");
 
     // The session is open at start-up.
+    let faulted_by_the_bus = |svc: &Service| {
+        let doc = svc.get(&path).json();
+        assert_eq!(doc["state"], "faulted", "{doc}");
+        let reason = doc["fault_reason"].as_str().unwrap();
+        assert!(reason.contains("cannot subscribe"), "{doc}");
+    };
     let svc = Service::start(&dir.0, &db, free_port());
-    let doc = svc.get(&path).json();
-    assert_eq!(doc["state"], "faulted", "{doc}");
-    assert!(
-        doc["fault_reason"]
-            .as_str()
-            .unwrap()
-            .contains("cannot subscribe"),
-        "{doc}"
-    );
+    faulted_by_the_bus(&svc);
     assert_eq!(svc.terminate(), 0);
     assert!(common::service::sqlite(&db, &stored).starts_with("faulted|feed: cannot subscribe"));
 
@@ -1538,38 +1564,9 @@ fn a_stored_feed_key_the_bus_refuses_faults_its_twin_at_start_up_and_at_a_late_o
     let router_port = free_port();
     let svc = Service::start_client_of(&dir.0, &db, router_port);
     assert_eq!(svc.get(&path).json()["state"], "idle");
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
-    rt.block_on(async {
-        let cfg = json!({
-            "mode": "router",
-            "listen": {"endpoints": [format!("tcp/127.0.0.1:{router_port}")]},
-            "connect": {"endpoints": []},
-            "scouting": {"multicast": {"enabled": false}, "gossip": {"enabled": false}},
-        });
-        let router = zenoh::open(zenoh::Config::from_json5(&cfg.to_string()).unwrap())
-            .await
-            .unwrap();
-        let deadline = Instant::now() + Duration::from_secs(20);
-        while svc.metric("cranetwin_zenoh_session_open") != 1.0 {
-            assert!(
-                Instant::now() < deadline,
-                "the service did not join the router"
-            );
-            tokio::time::sleep(Duration::from_millis(100)).await;
-        }
-        let doc = svc.get(&path).json();
-        assert_eq!(doc["state"], "faulted", "{doc}");
-        assert!(
-            doc["fault_reason"]
-                .as_str()
-                .unwrap()
-                .contains("cannot subscribe"),
-            "{doc}"
-        );
+    test_runtime().block_on(async {
+        let router = router_joined_by(&svc, router_port).await;
+        faulted_by_the_bus(&svc);
         // Stored, not only in memory.
         let deadline = Instant::now() + Duration::from_secs(10);
         while !common::service::sqlite(&db, &stored).starts_with("faulted|feed: cannot subscribe") {
@@ -1614,26 +1611,8 @@ fn a_service_whose_router_is_not_up_serves_and_joins_it_later() {
         "finished"
     );
 
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
-    rt.block_on(async {
-        // The router comes up: a Zenoh session in router mode on the port
-        // the service keeps trying, loopback only.
-        let cfg = json!({
-            "mode": "router",
-            "listen": {"endpoints": [format!("tcp/127.0.0.1:{router_port}")]},
-            "connect": {"endpoints": []},
-            "scouting": {"multicast": {"enabled": false}, "gossip": {"enabled": false}},
-        });
-        let router = zenoh::open(zenoh::Config::from_json5(&cfg.to_string()).unwrap()).await.unwrap();
-        let deadline = Instant::now() + Duration::from_secs(20);
-        while svc.metric("cranetwin_zenoh_session_open") != 1.0 {
-            assert!(Instant::now() < deadline, "the service did not join the router");
-            tokio::time::sleep(Duration::from_millis(100)).await;
-        }
+    test_runtime().block_on(async {
+        let router = router_joined_by(&svc, router_port).await;
         assert_eq!(svc.get("/readyz").text, "ready\n");
         // Declared when the session opened: the status queryable of the
         // twin created before.
@@ -2344,11 +2323,7 @@ fn an_mru_feed_over_zenoh_is_timed_by_the_put_timestamp() {
         },
         &Conventions::default(),
     );
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
+    let rt = test_runtime();
     let newest = |svc: &Service| {
         svc.get(&format!("/api/v1/twins/{twin}")).json()["feed"]["newest_time_s"].as_f64()
     };

@@ -408,10 +408,13 @@ pub struct TwinSlot(Arc<Registry>);
 impl TwinSlot {
     /// The twin takes its slot.
     pub fn fill(self, t: Arc<TwinEntry>) {
-        let mut twins = self.0.twins.write().unwrap_or_else(|p| p.into_inner());
+        let registry = self.0.clone();
+        let mut twins = registry.twins.write().unwrap_or_else(|p| p.into_inner());
         twins.insert(t.id.clone(), t);
-        // `self` drops here, with the lock held: the twin and its slot are
+        // The slot goes while the lock is held: the twin and its slot are
         // never both counted, nor neither.
+        drop(self);
+        drop(twins);
     }
 }
 

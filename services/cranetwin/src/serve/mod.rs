@@ -24,7 +24,7 @@ use std::time::Instant;
 
 use cranetwin_api::bus as keys;
 use cranetwin_api::rest::TwinState;
-use cranetwin_dynamics::model::CoordinateKind;
+use cranetwin_dynamics::model::{Coordinate, CoordinateKind};
 use serde_json::json;
 use tokio::sync::mpsc;
 
@@ -322,18 +322,9 @@ async fn load_twins(
                 if let Ok(plant) = stored.spec.model.build() {
                     let coordinates = plant.coordinates();
                     if q.len() == coordinates.len() && q.iter().all(|v| v.is_finite()) {
-                        // As after a finished run: the payload hangs at rest.
-                        stored.current_q = q
-                            .iter()
-                            .zip(coordinates)
-                            .map(|(v, c)| {
-                                if c.kind == CoordinateKind::SwingAngle {
-                                    0.0
-                                } else {
-                                    *v
-                                }
-                            })
-                            .collect();
+                        // As after a finished run.
+                        stored.current_q = q.clone();
+                        hang_at_rest(coordinates, &mut stored.current_q);
                         store
                             .update_twin(
                                 &rec.id,
@@ -381,6 +372,16 @@ async fn load_twins(
     Ok(())
 }
 
+/// An idle twin's payload hangs at rest: its swing angles are zero, the
+/// other coordinates where the run left them.
+fn hang_at_rest(coordinates: &[Coordinate], q: &mut [f64]) {
+    for (v, c) in q.iter_mut().zip(coordinates) {
+        if c.kind == CoordinateKind::SwingAngle {
+            *v = 0.0;
+        }
+    }
+}
+
 /// Persists what the workers report at the end of each run and announces
 /// it (Zenoh events key, SSE).
 async fn lifecycle(state: Arc<AppState>, mut ended: mpsc::UnboundedReceiver<RunEnded>) {
@@ -413,16 +414,9 @@ async fn lifecycle(state: Arc<AppState>, mut ended: mpsc::UnboundedReceiver<RunE
         .to_string();
         let Some(twin) = e.twin else { continue };
         if e.final_q.is_some() {
-            // An idle twin's payload hangs at rest.
             let mut i = twin.lock();
             if let Ok(plant) = i.spec.model.build() {
-                let kinds: Vec<CoordinateKind> =
-                    plant.coordinates().iter().map(|c| c.kind).collect();
-                for (q, k) in i.current_q.iter_mut().zip(kinds) {
-                    if k == CoordinateKind::SwingAngle {
-                        *q = 0.0;
-                    }
-                }
+                hang_at_rest(plant.coordinates(), &mut i.current_q);
             }
         }
         // A database another process keeps locked is waited for, as the

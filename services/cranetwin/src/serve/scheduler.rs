@@ -76,8 +76,6 @@ pub struct SchedulerStats {
     /// Its rate over the worker count is their load: near 1, twins start
     /// to lag.
     pub busy_ns: AtomicU64,
-    /// Worker threads.
-    pub workers: AtomicUsize,
 }
 
 /// Workers with their own slot of the per-second gauges (more share one).
@@ -93,7 +91,6 @@ impl Default for SchedulerStats {
             paced_batches: AtomicU64::new(0),
             runs_started: AtomicU64::new(0),
             busy_ns: AtomicU64::new(0),
-            workers: AtomicUsize::new(0),
         }
     }
 }
@@ -280,7 +277,6 @@ impl Scheduler {
         let mut senders = Vec::new();
         let mut threads = Vec::new();
         let stats = sinks.stats.clone();
-        stats.workers.store(workers.max(1), Ordering::Relaxed);
         for w in 0..workers.max(1) {
             let (tx, rx) = mpsc::channel();
             senders.push(tx);

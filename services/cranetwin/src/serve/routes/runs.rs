@@ -448,10 +448,13 @@ pub async fn simulate(
     }
     // A 202 promises a run that a crash does not lose: its row is
     // committed before the run takes a step and before the answer; a
-    // commit that fails takes the run back.
-    if let Err(e) = state.writer.flush().await {
+    // commit or hand-over that fails takes the run back.
+    let withdraw = || {
         let _ = state.writer.run_withdrawn(&run_id);
         state.registry.remove_run(&run_id);
+    };
+    if let Err(e) = state.writer.flush().await {
+        withdraw();
         return Err(e.into());
     }
     let job = Job::new(
@@ -467,8 +470,7 @@ pub async fn simulate(
         s.controller.period_s,
     );
     if state.scheduler.submit(job).is_err() {
-        let _ = state.writer.run_withdrawn(&run_id);
-        state.registry.remove_run(&run_id);
+        withdraw();
         return Err(ApiError::Unavailable);
     }
     Ok(accepted(run_id))

@@ -66,7 +66,7 @@ pub async fn metrics(State(state): State<AppStateRef>) -> impl IntoResponse {
     let _ = writeln!(
         w,
         "# HELP cranetwin_workers Threads that step the runs.\n# TYPE cranetwin_workers gauge\ncranetwin_workers {}",
-        st.workers.load(Ordering::Relaxed)
+        state.config.workers
     );
     let _ = writeln!(
         w,

@@ -158,30 +158,25 @@ impl ServeConfig {
                 "header_read_timeout_s must be 0.1 to 3600 s, got {header_read_timeout_s}"
             ));
         }
-        let max_connections = file.max_connections.unwrap_or(DEFAULT_MAX_CONNECTIONS);
-        if !(1..=65_536).contains(&max_connections) {
-            return Err(format!(
-                "max_connections must be 1 to 65536, got {max_connections}"
-            ));
-        }
-        let max_simulations = file.max_simulations.unwrap_or(DEFAULT_MAX_SIMULATIONS);
-        if !(1..=4096).contains(&max_simulations) {
-            return Err(format!(
-                "max_simulations must be 1 to 4096, got {max_simulations}"
-            ));
-        }
-        let max_twins = file.max_twins.unwrap_or(DEFAULT_MAX_TWINS);
-        if !(1..=100_000).contains(&max_twins) {
-            return Err(format!("max_twins must be 1 to 100000, got {max_twins}"));
-        }
-        let trajectory_budget_values = file
-            .trajectory_budget_values
-            .unwrap_or(DEFAULT_TRAJECTORY_BUDGET_VALUES);
-        if !(1_000..=1_000_000_000).contains(&trajectory_budget_values) {
-            return Err(format!(
-                "trajectory_budget_values must be 1000 to 1e9, got {trajectory_budget_values}"
-            ));
-        }
+        let max_connections = bounded(
+            "max_connections",
+            file.max_connections,
+            DEFAULT_MAX_CONNECTIONS,
+            1..=65_536,
+        )?;
+        let max_simulations = bounded(
+            "max_simulations",
+            file.max_simulations,
+            DEFAULT_MAX_SIMULATIONS,
+            1..=4096,
+        )?;
+        let max_twins = bounded("max_twins", file.max_twins, DEFAULT_MAX_TWINS, 1..=100_000)?;
+        let trajectory_budget_values = bounded(
+            "trajectory_budget_values",
+            file.trajectory_budget_values,
+            DEFAULT_TRAJECTORY_BUDGET_VALUES,
+            1_000..=1_000_000_000,
+        )?;
         Ok(ServeConfig {
             listen,
             db,
@@ -195,6 +190,26 @@ impl ServeConfig {
             max_twins,
             trajectory_budget_values,
         })
+    }
+}
+
+/// A count from the file (or its default), within `range`; the error
+/// names the key.
+fn bounded(
+    key: &str,
+    value: Option<usize>,
+    default: usize,
+    range: std::ops::RangeInclusive<usize>,
+) -> Result<usize, String> {
+    let v = value.unwrap_or(default);
+    if range.contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!(
+            "{key} must be {} to {}, got {v}",
+            range.start(),
+            range.end()
+        ))
     }
 }
 

@@ -19,6 +19,14 @@ mod simulate;
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
+    let missing = cranetwin_dynamics::cpu::missing_cpu_features();
+    if !missing.is_empty() {
+        eprintln!(
+            "cranetwin: {}",
+            cranetwin_dynamics::cpu::missing_cpu_features_message(&missing)
+        );
+        return std::process::ExitCode::from(2);
+    }
     let cli = cli::Cli::parse();
     match cli::run(cli) {
         Ok(code) => code,

@@ -493,6 +493,12 @@ async fn shutdown_signal() {
 }
 
 fn main() -> Result<()> {
+    let missing = cranetwin_dynamics::cpu::missing_cpu_features();
+    if !missing.is_empty() {
+        anyhow::bail!(cranetwin_dynamics::cpu::missing_cpu_features_message(
+            &missing
+        ));
+    }
     let matches = Cli::command().get_matches();
     let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     let usage_error = |msg: String| -> ! {

@@ -124,6 +124,23 @@ fn bench_service_reports_a_small_count() {
     let physics = &r["physics_only"];
     assert!(physics["steps_per_s"].as_f64().unwrap() > 0.0, "{r}");
     assert!(physics["twins_at_real_time"].as_f64().unwrap() > 0.0, "{r}");
+    assert_eq!(physics["twins_per_thread"], 1, "{r}");
+    // The two twins spread over the cores, each visited in turn.
+    let interleaved = &r["physics_interleaved"];
+    let threads = interleaved["threads"].as_u64().unwrap();
+    assert_eq!(
+        interleaved["twins_per_thread"].as_u64().unwrap(),
+        2u64.div_ceil(threads),
+        "{r}"
+    );
+    assert!(interleaved["steps_per_s"].as_f64().unwrap() > 0.0, "{r}");
+    // Paced, two twins take a small part of the cores' time.
+    let paced = &r["physics_paced"];
+    assert_eq!(paced["paced"], true, "{r}");
+    assert_eq!(physics["paced"], false, "{r}");
+    let load = paced["load"].as_f64().unwrap();
+    assert!(load > 0.0 && load < 0.5, "{r}");
+    assert!(paced["us_per_step"].as_f64().unwrap() > 0.0, "{r}");
     assert!(r["platform"]["max_gap_s"].as_f64().unwrap() >= 0.0, "{r}");
     let point = &r["counts"][0];
     assert_eq!(point["twins"], 2, "{r}");

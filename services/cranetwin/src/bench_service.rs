@@ -31,7 +31,14 @@
 //! control alone would keep in real time on this machine today. The speed
 //! of this virtual machine varies from day to day (the same binary ran
 //! 1.5-2 × slower on 2026-12-16 than on 2026-12-15), so the service's
-//! figures are read against this one, taken in the same run.
+//! figures are read against this one, taken in the same run. It runs
+//! three times: with one twin per core (`physics_only`); with the largest
+//! count's twins spread over the cores and each visited in turn for two
+//! steps, as the workers visit them (`physics_interleaved`: what stepping
+//! many twins costs the memory hierarchy); and with those twins paced to
+//! the wall clock at the workers' tick, asleep in between
+//! (`physics_paced`: what pacing costs), all before any of the service's
+//! own work.
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -144,74 +151,161 @@ pub fn platform_hiccups(seconds: f64) -> PlatformHiccups {
 /// HTTP, Zenoh, store or pacing — on every core at once: what the physics
 /// and control alone allow on this machine today, measured in the same run
 /// as the service so the service's own overhead can be read off.
+///
+/// With one twin per thread, its state stays in the core's caches. With
+/// many, each thread visits its twins in turn for [`STEPS_PER_VISIT`]
+/// steps, as a worker does at its 2 ms tick, so every visit brings a
+/// twin's state back from further away: the difference between the two
+/// is what the memory hierarchy costs, not the service. Paced, the
+/// threads also sleep between ticks as the workers do: what is left
+/// between that and the service is the service's own work.
 #[derive(Debug, Serialize)]
 pub struct PhysicsOnly {
     pub threads: usize,
+    /// Twins each thread steps in turn.
+    pub twins_per_thread: usize,
+    /// Paced to the wall clock at the workers' tick (else without pause).
+    pub paced: bool,
     pub seconds: f64,
     /// Steps per second over all threads.
     pub steps_per_s: f64,
-    /// Wall time of one step on one busy core, µs.
+    /// Busy wall time over the threads' wall time (1 without pacing).
+    pub load: f64,
+    /// Busy wall time of one step on one core, µs.
     pub us_per_step: f64,
-    /// Twins these steps would keep in real time at the scenario's step.
+    /// Twins one step per `us_per_step` on every core would keep in real
+    /// time at the scenario's step.
     pub twins_at_real_time: f64,
 }
+
+/// Steps a worker takes per visit to a paced twin when it keeps up: its
+/// 2 ms tick over the bench scenario's 1 ms step.
+pub const STEPS_PER_VISIT: usize = 2;
 
 /// The bench scenario's file, with its path in the error.
 fn scenario_text(path: &Path) -> anyhow::Result<String> {
     std::fs::read_to_string(path).with_context(|| path.display().to_string())
 }
 
+/// How [`physics_only`] drives its twins.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ProbeMode {
+    /// Each twin in turn for [`STEPS_PER_VISIT`] steps, without pause.
+    Flat,
+    /// As a worker does: every [`crate::serve::scheduler::TICK`] each twin
+    /// up to the wall clock (from its own start), then asleep until the
+    /// next tick.
+    Paced,
+}
+
 /// Steps fresh copies of `scenario_path`'s run on one thread per core for
-/// about `seconds` of wall time (a run that ends is started again).
-pub fn physics_only(scenario_path: &Path, seconds: f64) -> anyhow::Result<PhysicsOnly> {
+/// about `seconds` of wall time, `twins_per_thread` of them per thread
+/// visited in turn (a run that ends is started again).
+pub fn physics_only(
+    scenario_path: &Path,
+    seconds: f64,
+    twins_per_thread: usize,
+    mode: ProbeMode,
+) -> anyhow::Result<PhysicsOnly> {
     let scenario: cranetwin_twin::Scenario =
         serde_json::from_str(&scenario_text(scenario_path)?).context("invalid scenario")?;
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let span = Duration::from_secs_f64(seconds);
     let step_s = scenario.step_s;
+    let twins_per_thread = twins_per_thread.max(1);
+    let tick = crate::serve::scheduler::TICK;
     let handles: Vec<_> = (0..threads)
         .map(|_| {
             let scenario = scenario.clone();
-            std::thread::spawn(move || -> anyhow::Result<(u64, Duration)> {
+            std::thread::spawn(move || -> anyhow::Result<(u64, Duration, Duration)> {
                 let start = Instant::now();
-                let mut steps = 0u64;
+                // A twin: its run, its row, and when it started (s).
+                let fresh = || -> anyhow::Result<_> {
+                    let run = cranetwin_twin::stepper(&scenario, None)?;
+                    let row = vec![0.0; run.layout().columns.len()];
+                    Ok((run, row, start.elapsed().as_secs_f64()))
+                };
+                let mut twins = (0..twins_per_thread)
+                    .map(|_| fresh())
+                    .collect::<anyhow::Result<Vec<_>>>()?;
+                let (mut steps, mut next_clock) = (0u64, 1000u64);
+                let mut busy = Duration::ZERO;
                 loop {
-                    let mut run = cranetwin_twin::stepper(&scenario, None)?;
-                    let mut row = vec![0.0; run.layout().columns.len()];
-                    loop {
-                        steps += 1;
-                        match run.step(&mut row) {
-                            cranetwin_twin::StepStatus::Continue => {}
-                            cranetwin_twin::StepStatus::Finished => break,
-                            cranetwin_twin::StepStatus::Faulted => {
-                                anyhow::bail!("the bench scenario faulted: {:?}", run.fault())
+                    let visit = Instant::now();
+                    let now_s = start.elapsed().as_secs_f64();
+                    for twin in twins.iter_mut() {
+                        let mut k = 0;
+                        loop {
+                            let due = match mode {
+                                ProbeMode::Flat => k < STEPS_PER_VISIT,
+                                ProbeMode::Paced => twin.0.t() <= now_s - twin.2,
+                            };
+                            if !due {
+                                break;
+                            }
+                            k += 1;
+                            steps += 1;
+                            match twin.0.step(&mut twin.1) {
+                                cranetwin_twin::StepStatus::Continue => {}
+                                cranetwin_twin::StepStatus::Finished => {
+                                    *twin = fresh()?;
+                                    break;
+                                }
+                                cranetwin_twin::StepStatus::Faulted => {
+                                    anyhow::bail!(
+                                        "the bench scenario faulted: {:?}",
+                                        twin.0.fault()
+                                    )
+                                }
                             }
                         }
-                        // The clock is read once per 1 000 steps.
-                        if steps.is_multiple_of(1000) && start.elapsed() >= span {
-                            return Ok((steps, start.elapsed()));
+                    }
+                    match mode {
+                        // The clock is read about once per 1 000 steps.
+                        ProbeMode::Flat => {
+                            if steps >= next_clock {
+                                next_clock = steps + 1000;
+                                if start.elapsed() >= span {
+                                    let wall = start.elapsed();
+                                    return Ok((steps, wall, wall));
+                                }
+                            }
+                        }
+                        ProbeMode::Paced => {
+                            let spent = visit.elapsed();
+                            busy += spent;
+                            if start.elapsed() >= span {
+                                return Ok((steps, busy, start.elapsed()));
+                            }
+                            if spent < tick {
+                                std::thread::sleep(tick - spent);
+                            }
                         }
                     }
                 }
             })
         })
         .collect();
-    let (mut steps, mut busy) = (0u64, Duration::ZERO);
+    let (mut steps, mut busy, mut walls) = (0u64, Duration::ZERO, Duration::ZERO);
     for h in handles {
-        let (n, d) = h
+        let (n, b, w) = h
             .join()
             .map_err(|_| anyhow::anyhow!("a physics thread panicked"))??;
         steps += n;
-        busy += d;
+        busy += b;
+        walls += w;
     }
-    let wall = busy.as_secs_f64() / threads as f64;
-    let steps_per_s = steps as f64 / wall;
+    let seconds = walls.as_secs_f64() / threads as f64;
+    let us_per_step = 1e6 * busy.as_secs_f64() / steps.max(1) as f64;
     Ok(PhysicsOnly {
         threads,
-        seconds: wall,
-        steps_per_s,
-        us_per_step: 1e6 * threads as f64 / steps_per_s,
-        twins_at_real_time: steps_per_s * step_s,
+        twins_per_thread,
+        paced: mode == ProbeMode::Paced,
+        seconds,
+        steps_per_s: steps as f64 / seconds,
+        load: busy.as_secs_f64() / walls.as_secs_f64(),
+        us_per_step,
+        twins_at_real_time: threads as f64 * step_s / (1e-6 * us_per_step),
     })
 }
 

@@ -134,8 +134,10 @@ pub enum BenchCommand {
         #[arg(long)]
         workers: Option<usize>,
         /// Wall time of the probes before the counts, s: the platform's
-        /// hiccups (half of it) and the scenario stepped without the
-        /// service on every core (all of it).
+        /// hiccups (half of it), and the scenario stepped without the
+        /// service on every core (all of it), once with one twin per core,
+        /// then with the largest count's twins visited in turn, without
+        /// pause and paced as the workers pace them.
         #[arg(long, default_value_t = 10.0)]
         probe_seconds: f64,
     },
@@ -281,8 +283,18 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }
             let platform = crate::bench_service::platform_hiccups(probe_seconds / 2.0);
             eprintln!("{}", serde_json::to_string(&platform)?);
-            let physics = crate::bench_service::physics_only(&scenario, probe_seconds)?;
+            use crate::bench_service::{physics_only, ProbeMode};
+            let physics = physics_only(&scenario, probe_seconds, 1, ProbeMode::Flat)?;
             eprintln!("{}", serde_json::to_string(&physics)?);
+            // The largest count's twins spread over the cores as the
+            // workers hold them, each visited in turn; then paced as the
+            // workers pace them.
+            let threads = physics.threads.max(1);
+            let per_thread = twins.iter().max().map_or(1, |n| n.div_ceil(threads));
+            let interleaved = physics_only(&scenario, probe_seconds, per_thread, ProbeMode::Flat)?;
+            eprintln!("{}", serde_json::to_string(&interleaved)?);
+            let paced = physics_only(&scenario, probe_seconds, per_thread, ProbeMode::Paced)?;
+            eprintln!("{}", serde_json::to_string(&paced)?);
             let points = crate::bench_service::capacity(&scenario, &twins, seconds, workers)?;
             // The largest count that kept real time (by each criterion),
             // among those tried.
@@ -292,6 +304,8 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             let report = serde_json::json!({
                 "platform": platform,
                 "physics_only": physics,
+                "physics_interleaved": interleaved,
+                "physics_paced": paced,
                 "largest_twins_keeping_real_time": largest(|p| p.keeps_real_time),
                 "largest_twins_strict": largest(|p| p.strict_keeps_real_time),
                 "counts": points,

@@ -26,7 +26,7 @@ use cranetwin_store::{RunFinish, RunStatus as StoredStatus, WriterHandle};
 pub const WORKER_THREAD_PREFIX: &str = "twin-worker";
 
 /// How often a worker wakes when all its runs are paced.
-const TICK: Duration = Duration::from_millis(2);
+pub const TICK: Duration = Duration::from_millis(2);
 /// Wall time a fast run may take per tick before the others get a turn,
 /// on a worker without paced runs.
 const FAST_SLICE: Duration = Duration::from_millis(4);

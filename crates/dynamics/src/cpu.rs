@@ -43,7 +43,11 @@ mod tests {
         // With the workspace's .cargo/config.toml that is x86-64-v3; the
         // binaries would refuse to start otherwise.
         let missing = missing_cpu_features();
-        assert!(missing.is_empty(), "{}", missing_cpu_features_message(&missing));
+        assert!(
+            missing.is_empty(),
+            "{}",
+            missing_cpu_features_message(&missing)
+        );
         assert!(missing_cpu_features_message(&["avx2", "fma"]).contains("avx2, fma"));
     }
 }

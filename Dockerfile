@@ -13,9 +13,11 @@ ARG RUST_VERSION=1.95
 ARG DEBIAN_RELEASE=trixie
 
 FROM rust:${RUST_VERSION}-slim-${DEBIAN_RELEASE} AS build
-# x86-64 builds take the x86-64-v3 level (.cargo/config.toml). For an
-# older CPU: --build-arg CARGO_TARGET_X86_64_UNKNOWN_LINUX_GNU_RUSTFLAGS="-C target-cpu=x86-64"
-ARG CARGO_TARGET_X86_64_UNKNOWN_LINUX_GNU_RUSTFLAGS
+# x86-64 builds take the x86-64-v3 level, as .cargo/config.toml does (a
+# build argument is in the environment of RUN, where cargo reads it). For
+# an older CPU:
+#   --build-arg CARGO_TARGET_X86_64_UNKNOWN_LINUX_GNU_RUSTFLAGS="-C target-cpu=x86-64"
+ARG CARGO_TARGET_X86_64_UNKNOWN_LINUX_GNU_RUSTFLAGS="-C target-cpu=x86-64-v3"
 WORKDIR /src
 COPY . .
 # The registry and target caches persist between builds (BuildKit); the

@@ -1484,11 +1484,6 @@ fn the_workers_busy_time_is_counted() {
     );
 }
 
-/// The service as a Zenoh client of a router that is not up yet (the
-/// compose configuration): it serves REST and runs transfers meanwhile,
-/// says on `/readyz` and `/metrics` that the session is not open, and
-/// once a router comes up on the port it joins it: the twin created
-/// before answers its status query and publishes its telemetry there.
 /// A runtime for the tests' own Zenoh sessions.
 fn test_runtime() -> tokio::runtime::Runtime {
     tokio::runtime::Builder::new_multi_thread()
@@ -1587,6 +1582,11 @@ fn a_stored_feed_key_the_bus_refuses_faults_its_twin_at_start_up_and_at_a_late_o
     assert_eq!(common::service::sqlite(&db, &stored).trim(), "idle|");
 }
 
+/// The service as a Zenoh client of a router that is not up yet (the
+/// compose configuration): it serves REST and runs transfers meanwhile,
+/// says on `/readyz` and `/metrics` that the session is not open, and
+/// once a router comes up on the port it joins it: the twin created
+/// before answers its status query and publishes its telemetry there.
 #[test]
 fn a_service_whose_router_is_not_up_serves_and_joins_it_later() {
     let dir = Scratch::new("late-router");

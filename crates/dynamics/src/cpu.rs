@@ -2,7 +2,7 @@
 //! level (`.cargo/config.toml`): the step's small fixed-size arithmetic
 //! vectorises 4 wide. A binary built so and started on an older CPU would
 //! die of an illegal instruction somewhere in the physics; the binaries
-//! ask [`missing_cpu_features`] first and say what is missing instead.
+//! call [`check`] first and say what is missing instead.
 
 /// The features this build was compiled to assume that the CPU it runs on
 /// lacks (empty when it has them all, and on other architectures).
@@ -25,8 +25,18 @@ pub fn missing_cpu_features() -> Vec<&'static str> {
     missing
 }
 
-/// What a binary prints when [`missing_cpu_features`] is not empty.
-pub fn missing_cpu_features_message(missing: &[&str]) -> String {
+/// `Err` with what a binary prints when [`missing_cpu_features`] is not
+/// empty.
+pub fn check() -> Result<(), String> {
+    let missing = missing_cpu_features();
+    if missing.is_empty() {
+        Ok(())
+    } else {
+        Err(missing_cpu_features_message(&missing))
+    }
+}
+
+fn missing_cpu_features_message(missing: &[&str]) -> String {
     format!(
         "this build assumes the CPU features {} that this CPU lacks; build for this CPU with \
          CARGO_TARGET_X86_64_UNKNOWN_LINUX_GNU_RUSTFLAGS=\"-C target-cpu=native\" (see .cargo/config.toml)",
@@ -42,12 +52,10 @@ mod tests {
     fn this_cpu_has_every_feature_the_build_assumes() {
         // With the workspace's .cargo/config.toml that is x86-64-v3; the
         // binaries would refuse to start otherwise.
-        let missing = missing_cpu_features();
-        assert!(
-            missing.is_empty(),
-            "{}",
-            missing_cpu_features_message(&missing)
-        );
+        if let Err(e) = check() {
+            panic!("{e}");
+        }
+        assert!(missing_cpu_features().is_empty());
         assert!(missing_cpu_features_message(&["avx2", "fma"]).contains("avx2, fma"));
     }
 }

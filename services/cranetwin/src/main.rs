@@ -19,12 +19,8 @@ mod simulate;
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
-    let missing = cranetwin_dynamics::cpu::missing_cpu_features();
-    if !missing.is_empty() {
-        eprintln!(
-            "cranetwin: {}",
-            cranetwin_dynamics::cpu::missing_cpu_features_message(&missing)
-        );
+    if let Err(e) = cranetwin_dynamics::cpu::check() {
+        eprintln!("cranetwin: {e}");
         return std::process::ExitCode::from(2);
     }
     let cli = cli::Cli::parse();

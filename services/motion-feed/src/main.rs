@@ -493,12 +493,7 @@ async fn shutdown_signal() {
 }
 
 fn main() -> Result<()> {
-    let missing = cranetwin_dynamics::cpu::missing_cpu_features();
-    if !missing.is_empty() {
-        anyhow::bail!(cranetwin_dynamics::cpu::missing_cpu_features_message(
-            &missing
-        ));
-    }
+    cranetwin_dynamics::cpu::check().map_err(anyhow::Error::msg)?;
     let matches = Cli::command().get_matches();
     let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     let usage_error = |msg: String| -> ! {

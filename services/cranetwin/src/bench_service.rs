@@ -153,8 +153,8 @@ pub fn platform_hiccups(seconds: f64) -> PlatformHiccups {
 /// as the service so the service's own overhead can be read off.
 ///
 /// With one twin per thread, its state stays in the core's caches. With
-/// many, each thread visits its twins in turn for [`STEPS_PER_VISIT`]
-/// steps, as a worker does at its 2 ms tick, so every visit brings a
+/// many, each thread visits its twins in turn for the steps a tick
+/// spans, as a worker does at its 2 ms tick, so every visit brings a
 /// twin's state back from further away: the difference between the two
 /// is what the memory hierarchy costs, not the service. Paced, the
 /// threads also sleep between ticks as the workers do: what is left
@@ -178,10 +178,6 @@ pub struct PhysicsOnly {
     pub twins_at_real_time: f64,
 }
 
-/// Steps a worker takes per visit to a paced twin when it keeps up: its
-/// 2 ms tick over the bench scenario's 1 ms step.
-pub const STEPS_PER_VISIT: usize = 2;
-
 /// The bench scenario's file, with its path in the error.
 fn scenario_text(path: &Path) -> anyhow::Result<String> {
     std::fs::read_to_string(path).with_context(|| path.display().to_string())
@@ -190,7 +186,8 @@ fn scenario_text(path: &Path) -> anyhow::Result<String> {
 /// How [`physics_only`] drives its twins.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ProbeMode {
-    /// Each twin in turn for [`STEPS_PER_VISIT`] steps, without pause.
+    /// Each twin in turn for the steps one worker tick spans (what a
+    /// worker takes per visit when it keeps up), without pause.
     Flat,
     /// As a worker does: every [`crate::serve::scheduler::TICK`] each twin
     /// up to the wall clock (from its own start), then asleep until the
@@ -214,6 +211,7 @@ pub fn physics_only(
     let step_s = scenario.step_s;
     let twins_per_thread = twins_per_thread.max(1);
     let tick = crate::serve::scheduler::TICK;
+    let steps_per_visit = ((tick.as_secs_f64() / step_s).round() as usize).max(1);
     let handles: Vec<_> = (0..threads)
         .map(|_| {
             let scenario = scenario.clone();
@@ -237,7 +235,7 @@ pub fn physics_only(
                         let mut k = 0;
                         loop {
                             let due = match mode {
-                                ProbeMode::Flat => k < STEPS_PER_VISIT,
+                                ProbeMode::Flat => k < steps_per_visit,
                                 ProbeMode::Paced => twin.0.t() <= now_s - twin.2,
                             };
                             if !due {

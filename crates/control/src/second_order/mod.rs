@@ -152,16 +152,122 @@ impl<const N: usize> Lanes<N> {
     }
 }
 
-/// `if c { a } else { b }` by bit masks, so that it stays branch-free
-/// (a data-dependent branch on a chattering σ is mispredicted often).
-fn select(c: bool, a: f64, b: f64) -> f64 {
-    let mask = u64::from(c).wrapping_neg();
-    f64::from_bits((a.to_bits() & mask) | (b.to_bits() & !mask))
-}
-
 /// At most this many actuators (the substeps and the sliding vector run on
 /// arrays of this size).
 const MAXA: usize = 4;
+
+/// The internal states of (6.15)-(6.18) on [`MAXA`] lanes, one per input,
+/// for the substeps between samples.
+///
+/// Every lane is computed, the unused ones (past the `m` inputs) on zeros:
+/// their gains and `G⁻¹` entries are zero, so they stay zero and add
+/// nothing to the used lanes, which see the same operations in the same
+/// order as a loop over the `m` inputs would make. Written over whole
+/// lanes, each line below is one 4-wide vector operation (the substeps
+/// were about 12 % of a 2-SMC twin's instructions when they looped over
+/// the inputs one at a time).
+#[derive(Debug, Clone, Copy)]
+struct Substeps {
+    w: [f64; MAXA],
+    w_dot: [f64; MAXA],
+    u: [f64; MAXA],
+    sigma: [f64; MAXA],
+    sigma_m: [f64; MAXA],
+    sigma_prev: [f64; MAXA],
+    sigma_dir: [f64; MAXA],
+    s_w: [f64; MAXA],
+    /// The bracket of (6.17) at the last substep.
+    rhs: [f64; MAXA],
+}
+
+impl Substeps {
+    /// `n` explicit Euler substeps of length `h` with the measured
+    /// sliding vector `s` held; `g_inv_cols[j][i]` is `G⁻¹[i][j]`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn run<const N: usize>(
+        &mut self,
+        s: &[f64; MAXA],
+        g_inv_cols: &[[f64; MAXA]; MAXA],
+        lanes: &Lanes<N>,
+        h: f64,
+        n: usize,
+        extremal: bool,
+        boundary_layer: f64,
+    ) {
+        let lw = lanes.lambda_w;
+        let neg_lw = lw.map(|x| -x);
+        let (xi_eta, psi_eta) = (lanes.xi_eta, lanes.psi_eta);
+        for _ in 0..n {
+            // σ chatters once sliding: the extremum test and the
+            // direction's update are selects, not branches.
+            let sigma = zip(s, &self.w, |a, b| a - b);
+            let diff = zip(&sigma, &self.sigma_prev, |a, b| a - b);
+            let dir = diff.map(f64::signum);
+            // Masks as all-ones or all-zero bit patterns, one per lane.
+            let moved = diff.map(|d| mask(d != 0.0));
+            let mut turned = [0u64; MAXA];
+            for i in 0..MAXA {
+                let dir_known = mask(self.sigma_dir[i] != 0.0);
+                let dir_changed = mask(dir[i] != self.sigma_dir[i]);
+                turned[i] = mask(extremal) & moved[i] & dir_known & dir_changed;
+            }
+            for i in 0..MAXA {
+                self.sigma_m[i] = blend(turned[i], self.sigma_prev[i], self.sigma_m[i]);
+                self.sigma_dir[i] = blend(moved[i], dir[i], self.sigma_dir[i]);
+            }
+            self.sigma = sigma;
+            self.sigma_prev = sigma;
+            let lw_w = zip(&lw, &self.w, |a, b| a * b);
+            self.s_w = zip(&self.w_dot, &lw_w, |a, b| a + b);
+            let damp = zip(&neg_lw, &self.w_dot, |a, b| a * b);
+            let sw = self.s_w.map(|x| switching(x, boundary_layer));
+            let push = zip(&xi_eta, &sw, |a, b| a * b);
+            self.rhs = zip(&damp, &push, |a, b| a - b);
+            // u̇ = G⁻¹ rhs, each lane summed over j in the order of a
+            // matrix-vector product, then u += h u̇.
+            let mut du = [0.0; MAXA];
+            for (col, r) in g_inv_cols.iter().zip(self.rhs) {
+                du = zip(&du, col, |d, c| d + c * r);
+            }
+            self.u = zip(&self.u, &du, |u, d| u + h * d);
+            let half_m = self.sigma_m.map(|x| 0.5 * x);
+            let arg = zip(&self.sigma, &half_m, |a, b| a - b);
+            let v = zip(&psi_eta, &arg, |p, a| p * switching(a, 0.0));
+            self.w = zip(&self.w, &self.w_dot, |w, wd| w + h * wd);
+            self.w_dot = zip(&self.w_dot, &v, |wd, v| wd + h * v);
+        }
+    }
+}
+
+/// All ones for `true`, all zeros for `false`.
+#[inline(always)]
+fn mask(c: bool) -> u64 {
+    u64::from(c).wrapping_neg()
+}
+
+/// `a` where `mask` is all ones, `b` where it is all zeros.
+#[inline(always)]
+fn blend(mask: u64, a: f64, b: f64) -> f64 {
+    f64::from_bits((a.to_bits() & mask) | (b.to_bits() & !mask))
+}
+
+/// `f` lane by lane.
+#[inline(always)]
+fn zip(a: &[f64; MAXA], b: &[f64; MAXA], f: impl Fn(f64, f64) -> f64) -> [f64; MAXA] {
+    [f(a[0], b[0]), f(a[1], b[1]), f(a[2], b[2]), f(a[3], b[3])]
+}
+
+/// The first `m` values of `v` on the lanes, zeros after.
+fn lane_of(v: &DVector<f64>) -> [f64; MAXA] {
+    lane_of_slice(v.as_slice())
+}
+
+fn lane_of_slice(v: &[f64]) -> [f64; MAXA] {
+    let mut a = [0.0; MAXA];
+    a[..v.len()].copy_from_slice(v);
+    a
+}
 
 fn unactuated<M: CraneModel<N>, const N: usize>() -> Vec<usize> {
     (0..N).filter(|i| !M::COORDINATES[*i].actuated).collect()
@@ -382,75 +488,44 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
             self.s_w[i] = self.w_dot[i] + lanes.lambda_w[i] * self.w[i];
         }
         if h > 0.0 {
-            // The substeps on stack arrays: `substeps` (20 in the thesis
-            // scenarios) passes per sample, each a few flops per input; the
-            // dynamic-size vector operations cost more than the arithmetic.
-            // G⁻¹ as plain arrays: the substep loop below indexes it
-            // 20 × m² times per sample.
-            let mut gi = [[0.0; MAXA]; MAXA];
-            for (i, row) in gi.iter_mut().enumerate().take(ma) {
-                for (j, g) in row.iter_mut().enumerate().take(ma) {
+            let mut st = Substeps {
+                w: lane_of(&self.w),
+                w_dot: lane_of(&self.w_dot),
+                u: lane_of(&self.u),
+                sigma: lane_of(&self.sigma),
+                sigma_m: lane_of(&self.sigma_m),
+                sigma_prev: lane_of(&self.sigma_prev),
+                sigma_dir: lane_of_slice(&self.sigma_dir),
+                s_w: lane_of(&self.s_w),
+                rhs: [0.0; MAXA],
+            };
+            // G⁻¹ by columns, zero outside the m × m block.
+            let mut g_inv_cols = [[0.0; MAXA]; MAXA];
+            for (j, col) in g_inv_cols.iter_mut().enumerate().take(ma) {
+                for (i, g) in col.iter_mut().enumerate().take(ma) {
                     *g = g_inv[(i, j)];
                 }
             }
-            let load = |v: &DVector<f64>| {
-                let mut a = [0.0; MAXA];
-                a[..ma].copy_from_slice(v.as_slice());
-                a
-            };
-            let (mut w, mut w_dot, mut u) = (load(&self.w), load(&self.w_dot), load(&self.u));
-            let (mut sig, mut sig_m, mut sig_prev) = (
-                load(&self.sigma),
-                load(&self.sigma_m),
-                load(&self.sigma_prev),
+            st.run(
+                &s,
+                &g_inv_cols,
+                lanes,
+                h,
+                g_.substeps,
+                extremal,
+                g_.boundary_layer,
             );
-            let mut s_w = load(&self.s_w);
-            let mut sig_dir = [0.0; MAXA];
-            sig_dir[..ma].copy_from_slice(&self.sigma_dir);
-            let mut rhs = [0.0; MAXA];
-            for _ in 0..g_.substeps {
-                for i in 0..ma {
-                    // σ chatters once sliding: the extremum test and the
-                    // direction's update are selects, not branches.
-                    let sigma = s[i] - w[i];
-                    let diff = sigma - sig_prev[i];
-                    let dir = diff.signum();
-                    let moved = diff != 0.0;
-                    let turned = extremal & moved & (sig_dir[i] != 0.0) & (dir != sig_dir[i]);
-                    sig_m[i] = select(turned, sig_prev[i], sig_m[i]);
-                    sig_dir[i] = select(moved, dir, sig_dir[i]);
-                    sig[i] = sigma;
-                    sig_prev[i] = sigma;
-                    s_w[i] = w_dot[i] + lanes.lambda_w[i] * w[i];
-                    rhs[i] = -lanes.lambda_w[i] * w_dot[i]
-                        - lanes.xi_eta[i] * switching(s_w[i], g_.boundary_layer);
-                }
-                for i in 0..ma {
-                    // u̇ = G⁻¹ rhs, summed in the order of a matrix-vector
-                    // product, then u += h u̇.
-                    let mut du = 0.0;
-                    for (j, r) in rhs.iter().enumerate().take(ma) {
-                        du += gi[i][j] * r;
-                    }
-                    u[i] += h * du;
-                }
-                for i in 0..ma {
-                    let v = lanes.psi_eta[i] * switching(sig[i] - 0.5 * sig_m[i], 0.0);
-                    w[i] += h * w_dot[i];
-                    w_dot[i] += h * v;
-                }
-            }
             let store =
                 |v: &mut DVector<f64>, a: &[f64; MAXA]| v.as_mut_slice().copy_from_slice(&a[..ma]);
-            store(&mut self.w, &w);
-            store(&mut self.w_dot, &w_dot);
-            store(&mut self.u, &u);
-            store(&mut self.sigma, &sig);
-            store(&mut self.sigma_m, &sig_m);
-            store(&mut self.sigma_prev, &sig_prev);
-            store(&mut self.s_w, &s_w);
-            store(&mut self.rhs, &rhs);
-            self.sigma_dir.copy_from_slice(&sig_dir[..ma]);
+            store(&mut self.w, &st.w);
+            store(&mut self.w_dot, &st.w_dot);
+            store(&mut self.u, &st.u);
+            store(&mut self.sigma, &st.sigma);
+            store(&mut self.sigma_m, &st.sigma_m);
+            store(&mut self.sigma_prev, &st.sigma_prev);
+            store(&mut self.s_w, &st.s_w);
+            store(&mut self.rhs, &st.rhs);
+            self.sigma_dir.copy_from_slice(&st.sigma_dir[..ma]);
         }
         for (i, o) in out.iter_mut().enumerate().take(ma) {
             let mut v = 0.0;
@@ -498,5 +573,127 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
     fn design(&self) -> Option<&DesignReport> {
         (!self.report.scalars.is_empty() || !self.report.matrices.is_empty())
             .then_some(&self.report)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The substeps as a loop over the `m` inputs, one at a time: the
+    /// form [`Substeps::run`] replaced (before 2026-12-22), indexed by
+    /// input as (6.15)-(6.18) are written.
+    #[allow(clippy::needless_range_loop)]
+    fn substeps_one_input_at_a_time(
+        st: &mut Substeps,
+        m: usize,
+        s: &[f64; MAXA],
+        g_inv_cols: &[[f64; MAXA]; MAXA],
+        lanes: &Lanes<5>,
+        h: f64,
+        n: usize,
+    ) {
+        for _ in 0..n {
+            for i in 0..m {
+                let sigma = s[i] - st.w[i];
+                let diff = sigma - st.sigma_prev[i];
+                let dir = diff.signum();
+                let moved = diff != 0.0;
+                if moved && st.sigma_dir[i] != 0.0 && dir != st.sigma_dir[i] {
+                    st.sigma_m[i] = st.sigma_prev[i];
+                }
+                if moved {
+                    st.sigma_dir[i] = dir;
+                }
+                st.sigma[i] = sigma;
+                st.sigma_prev[i] = sigma;
+                st.s_w[i] = st.w_dot[i] + lanes.lambda_w[i] * st.w[i];
+                st.rhs[i] =
+                    -lanes.lambda_w[i] * st.w_dot[i] - lanes.xi_eta[i] * switching(st.s_w[i], 0.0);
+            }
+            for i in 0..m {
+                let mut du = 0.0;
+                for j in 0..m {
+                    du += g_inv_cols[j][i] * st.rhs[j];
+                }
+                st.u[i] += h * du;
+            }
+            for i in 0..m {
+                let v = lanes.psi_eta[i] * switching(st.sigma[i] - 0.5 * st.sigma_m[i], 0.0);
+                st.w[i] += h * st.w_dot[i];
+                st.w_dot[i] += h * v;
+            }
+        }
+    }
+
+    #[test]
+    fn the_lanes_give_the_one_input_loop_s_bits_and_the_unused_lane_stays_zero() {
+        let m = 3;
+        let gains = SecondOrderGains {
+            gamma: DMatrix::zeros(m, 5),
+            lambda: DMatrix::zeros(m, 5),
+            lambda_w: DVector::from_vec(vec![1.0, 2.5, 0.7]),
+            xi_m: DVector::from_vec(vec![200.0, 150.0, 90.0]),
+            psi_m: DVector::from_vec(vec![500.0, 420.0, 310.0]),
+            eta: DVector::from_vec(vec![30.0, 20.0, 10.0]),
+            sigma_m: SigmaM::Extremal(DVector::zeros(m)),
+            sway: SwayFrame::Ground,
+            boundary_layer: 0.0,
+            substeps: 20,
+        };
+        let lanes = Lanes::<5>::of(&gains);
+        let mut g_inv_cols = [[0.0; MAXA]; MAXA];
+        let g = [[0.9, -0.2, 0.05], [0.1, 1.3, -0.4], [-0.3, 0.2, 0.8]];
+        for (j, col) in g_inv_cols.iter_mut().enumerate().take(m) {
+            for (i, v) in col.iter_mut().enumerate().take(m) {
+                *v = g[i][j];
+            }
+        }
+        let zero = Substeps {
+            w: [0.0; MAXA],
+            w_dot: [0.0; MAXA],
+            u: [0.0; MAXA],
+            sigma: [0.0; MAXA],
+            sigma_m: [0.0; MAXA],
+            sigma_prev: [0.0; MAXA],
+            sigma_dir: [0.0; MAXA],
+            s_w: [0.0; MAXA],
+            rhs: [0.0; MAXA],
+        };
+        let (mut lanes_st, mut loop_st) = (zero, zero);
+        // Sliding variables that start away from zero and are then held
+        // near it, so that σ and s_w chatter and σ_M is updated.
+        for k in 0..400 {
+            let t = k as f64 * 1e-3;
+            let scale = if k < 50 { 1.0 } else { 1e-4 };
+            let s = [
+                scale * (0.3 + (7.0 * t).sin()),
+                scale * (-0.2 + (5.0 * t).cos()),
+                scale * 0.05 * (11.0 * t).sin(),
+                0.0,
+            ];
+            lanes_st.run(&s, &g_inv_cols, &lanes, 1e-3 / 20.0, 20, true, 0.0);
+            substeps_one_input_at_a_time(&mut loop_st, m, &s, &g_inv_cols, &lanes, 1e-3 / 20.0, 20);
+            for (a, b) in [
+                (lanes_st.u, loop_st.u),
+                (lanes_st.w, loop_st.w),
+                (lanes_st.w_dot, loop_st.w_dot),
+                (lanes_st.sigma_m, loop_st.sigma_m),
+                (lanes_st.sigma_dir, loop_st.sigma_dir),
+                (lanes_st.s_w, loop_st.s_w),
+                (lanes_st.rhs, loop_st.rhs),
+            ] {
+                for i in 0..m {
+                    assert_eq!(a[i].to_bits(), b[i].to_bits(), "sample {k}, input {i}");
+                }
+                assert_eq!(a[m], 0.0, "sample {k}: the unused lane moved");
+            }
+        }
+        assert!(
+            lanes_st.sigma_m[..m].iter().all(|v| *v != 0.0),
+            "σ_M was never updated: {:?}",
+            lanes_st.sigma_m
+        );
+        assert!(lanes_st.u[..m].iter().all(|v| *v != 0.0));
     }
 }

@@ -1118,6 +1118,86 @@ fn slow_clients_connections_and_simulations_are_bounded() {
     assert_eq!(done["status"], "finished", "{done}");
 }
 
+/// One client address holds at most `max_connections_per_client`
+/// connections. Its next one is answered `429` (problem+json, with
+/// `Retry-After`) and closed; it takes no slot of `max_connections`, and
+/// one that sends nothing is closed within a second, so a client at
+/// another address is still served while the first opens connections
+/// without end.
+#[test]
+fn one_client_address_cannot_hold_every_connection() {
+    let dir = Scratch::new("per-client");
+    let db = dir.0.join("cranetwin.db");
+    let svc = Service::start_with(
+        &dir.0,
+        &db,
+        free_port(),
+        None,
+        Some("header_read_timeout_s = 20.0\nmax_connections = 3\nmax_connections_per_client = 2\n"),
+    );
+    let addr: std::net::SocketAddr = svc.base.trim_start_matches("http://").parse().unwrap();
+    let connect_from = |ip: [u8; 4]| {
+        let s = socket2::Socket::new(socket2::Domain::IPV4, socket2::Type::STREAM, None).unwrap();
+        let from = std::net::SocketAddr::from((ip, 0));
+        s.bind(&from.into()).unwrap();
+        s.connect(&addr.into()).unwrap();
+        TcpStream::from(s)
+    };
+    let get_healthz = |mut s: TcpStream| {
+        s.write_all(b"GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+            .unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+        let mut reply = String::new();
+        let _ = s.read_to_string(&mut reply);
+        reply
+    };
+    let mut held: Vec<TcpStream> = (0..2).map(|_| connect_from([127, 0, 0, 1])).collect();
+    let reply = get_healthz(connect_from([127, 0, 0, 1]));
+    assert!(reply.starts_with("HTTP/1.1 429"), "{reply}");
+    let lower = reply.to_ascii_lowercase();
+    assert!(
+        lower.contains("content-type: application/problem+json"),
+        "{reply}"
+    );
+    assert!(lower.contains("retry-after: 1"), "{reply}");
+    assert!(reply.contains("max_connections_per_client"), "{reply}");
+    // Twenty more from the same address that say nothing: refused, and
+    // none of them takes one of the three slots.
+    let silent: Vec<TcpStream> = (0..20).map(|_| connect_from([127, 0, 0, 1])).collect();
+    let reply = get_healthz(connect_from([127, 0, 0, 2]));
+    assert!(
+        reply.starts_with("HTTP/1.1 200"),
+        "another address: {reply}"
+    );
+    let t0 = Instant::now();
+    for mut s in silent {
+        s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+        let mut rest = Vec::new();
+        // EOF or a reset; a time-out would leave `rest` empty too, so the
+        // elapsed time below is what says they were closed.
+        let _ = s.read_to_end(&mut rest);
+    }
+    assert!(
+        t0.elapsed() < Duration::from_secs(5),
+        "the silent refused connections were held {:?}",
+        t0.elapsed()
+    );
+    // Once it closes one, the first address is served again.
+    drop(held.pop());
+    let deadline = Instant::now() + Duration::from_secs(10);
+    loop {
+        let reply = get_healthz(connect_from([127, 0, 0, 1]));
+        if reply.starts_with("HTTP/1.1 200") {
+            break;
+        }
+        assert!(Instant::now() < deadline, "still refused: {reply}");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    drop(held);
+    let refused = svc.metric("cranetwin_http_connections_refused_total");
+    assert!(refused >= 21.0, "refused {refused}");
+}
+
 /// A REST batch is judged sample by sample: a `null` (a value the sensor
 /// lost) makes that sample `malformed`, not the batch a 400. A sample
 /// timed far ahead of the service's clock is refused as `future`: taken,

@@ -15,7 +15,8 @@ use serde::Deserialize;
 pub struct ServeArgs {
     /// A TOML file with any of: listen, db, zenoh_config, token, workers,
     /// max_body_bytes, header_read_timeout_s, max_connections,
-    /// max_simulations, max_twins, trajectory_budget_values.
+    /// max_connections_per_client, max_simulations, max_twins,
+    /// trajectory_budget_values.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// HTTP address [default: 127.0.0.1:8080].
@@ -44,6 +45,7 @@ struct FileConfig {
     max_body_bytes: Option<usize>,
     header_read_timeout_s: Option<f64>,
     max_connections: Option<usize>,
+    max_connections_per_client: Option<usize>,
     max_simulations: Option<usize>,
     max_twins: Option<usize>,
     trajectory_budget_values: Option<usize>,
@@ -63,6 +65,9 @@ pub struct ServeConfig {
     pub header_read_timeout: Duration,
     /// HTTP connections served at once.
     pub max_connections: usize,
+    /// HTTP connections one client address may hold at once; one more is
+    /// answered `429` and closed (serve/http.rs).
+    pub max_connections_per_client: usize,
     /// Simulations (`POST /api/v1/simulations`) running at once.
     pub max_simulations: usize,
     /// Twins the service hosts; creating one more is `409`.
@@ -81,6 +86,13 @@ pub const DEFAULT_HEADER_READ_TIMEOUT_S: f64 = 30.0;
 /// Far more than dashboards and scripts open, far fewer than the
 /// process's descriptors (SQLite, Zenoh and the listener need some).
 pub const DEFAULT_MAX_CONNECTIONS: usize = 512;
+/// An eighth of [`DEFAULT_MAX_CONNECTIONS`]: a dashboard with an SSE
+/// stream per twin on screen, or a script with a wide pool, fits; one
+/// client that opens streams without end cannot hold every connection
+/// (which would leave the others waiting in the backlog). Behind a
+/// reverse proxy every client has the proxy's address: set it to
+/// `max_connections` there.
+pub const DEFAULT_MAX_CONNECTIONS_PER_CLIENT: usize = 64;
 /// Simulations share the workers with the twins' paced runs (which go
 /// first): this many at once each still get a useful slice of two cores,
 /// and a script that posts in a loop cannot queue work without end.
@@ -164,6 +176,12 @@ impl ServeConfig {
             DEFAULT_MAX_CONNECTIONS,
             1..=65_536,
         )?;
+        let max_connections_per_client = bounded(
+            "max_connections_per_client",
+            file.max_connections_per_client,
+            DEFAULT_MAX_CONNECTIONS_PER_CLIENT,
+            1..=65_536,
+        )?;
         let max_simulations = bounded(
             "max_simulations",
             file.max_simulations,
@@ -186,6 +204,7 @@ impl ServeConfig {
             max_body_bytes: file.max_body_bytes.unwrap_or(DEFAULT_MAX_BODY),
             header_read_timeout: Duration::from_secs_f64(header_read_timeout_s),
             max_connections,
+            max_connections_per_client,
             max_simulations,
             max_twins,
             trajectory_budget_values,
@@ -300,6 +319,12 @@ mod tests {
         }
         let e = resolve("max_simulations = 0").unwrap_err();
         assert!(e.contains("max_simulations"), "{e}");
+        assert_eq!(
+            resolve("").unwrap().max_connections_per_client,
+            DEFAULT_MAX_CONNECTIONS_PER_CLIENT
+        );
+        let e = resolve("max_connections_per_client = 0").unwrap_err();
+        assert!(e.contains("max_connections_per_client"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -33,6 +33,10 @@ pub enum ApiError {
     /// `Retry-After`).
     #[error("{0}")]
     Busy(String),
+    /// The client holds as many connections as it may: `429` with
+    /// `Retry-After`, answered by the listener before the router.
+    #[error("{0}")]
+    TooManyConnections(String),
     #[error("{0}")]
     MethodNotAllowed(String),
     #[error("{0}")]
@@ -63,6 +67,7 @@ impl ApiError {
             ApiError::Unauthorized => StatusCode::UNAUTHORIZED,
             ApiError::TooLarge(_) => StatusCode::PAYLOAD_TOO_LARGE,
             ApiError::Unavailable | ApiError::Busy(_) => StatusCode::SERVICE_UNAVAILABLE,
+            ApiError::TooManyConnections(_) => StatusCode::TOO_MANY_REQUESTS,
             ApiError::MethodNotAllowed(_) => StatusCode::METHOD_NOT_ALLOWED,
             ApiError::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
         }
@@ -79,6 +84,7 @@ impl ApiError {
             ApiError::TooLarge(_) => ("too-large", None),
             ApiError::Unavailable => ("unavailable", None),
             ApiError::Busy(_) => ("busy", None),
+            ApiError::TooManyConnections(_) => ("too-many-connections", None),
             ApiError::MethodNotAllowed(_) => ("method-not-allowed", None),
             ApiError::Internal(_) => ("internal", None),
         };
@@ -112,7 +118,7 @@ impl From<StoreError> for ApiError {
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         let status = self.status();
-        let busy = matches!(self, ApiError::Busy(_));
+        let busy = matches!(self, ApiError::Busy(_) | ApiError::TooManyConnections(_));
         let body = serde_json::to_vec(&self.problem()).unwrap_or_default();
         let mut r = (status, body).into_response();
         r.headers_mut().insert(

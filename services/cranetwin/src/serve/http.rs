@@ -1,21 +1,34 @@
 //! The HTTP listener: the router served on hyper's HTTP/1 connections,
-//! with two guards that `axum::serve` does not offer. A client must send
-//! a request's headers within the header-read timeout of opening the
-//! connection or of the previous response (a client that trickles a byte
-//! at a time, or holds an idle connection, is closed); and at most
-//! `max_connections` connections are served at once (more wait in the
-//! kernel's backlog), so that open sockets cannot take the process's file
-//! descriptors. SSE streams are unaffected: once a request is read, the
-//! response may last as long as it likes. Both are in the configuration
-//! file (`header_read_timeout_s`, `max_connections`).
+//! with three guards that `axum::serve` does not offer.
+//!
+//! - A client must send a request's headers within the header-read
+//!   timeout of opening the connection or of the previous response (a
+//!   client that trickles a byte at a time, or holds an idle connection,
+//!   is closed).
+//! - At most `max_connections` connections are served at once (more wait
+//!   in the kernel's backlog), so that open sockets cannot take the
+//!   process's file descriptors.
+//! - One client address holds at most `max_connections_per_client` of
+//!   them: its next connection is answered `429` (problem+json, with
+//!   `Retry-After`) and closed, so that one client opening SSE streams
+//!   without end cannot leave every other waiting in the backlog.
+//!
+//! SSE streams are unaffected otherwise: once a request is read, the
+//! response may last as long as it likes. All three are in the
+//! configuration file (`header_read_timeout_s`, `max_connections`,
+//! `max_connections_per_client`).
 
+use std::collections::HashMap;
 use std::convert::Infallible;
+use std::net::IpAddr;
 use std::pin::pin;
-use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use axum::body::Body;
 use axum::extract::Request;
+use axum::response::IntoResponse;
 use axum::Router;
 use hyper::body::Incoming;
 use hyper_util::rt::{TokioIo, TokioTimer};
@@ -23,11 +36,67 @@ use tokio::net::TcpListener;
 use tokio::sync::{watch, Semaphore};
 use tower_service::Service;
 
+use super::error::ApiError;
+
 /// How connections are served.
 #[derive(Debug, Clone, Copy)]
 pub struct Limits {
     pub header_read_timeout: Duration,
     pub max_connections: usize,
+    pub max_connections_per_client: usize,
+}
+
+/// Connections being answered `429` at once; past them a refused
+/// connection is closed unanswered.
+const REFUSALS_IN_FLIGHT: usize = 16;
+
+/// How long a refused connection may take to send its request.
+const REFUSAL_READ_TIMEOUT: Duration = Duration::from_secs(1);
+
+/// What the listener counts, for `/metrics`.
+#[derive(Debug, Default)]
+pub struct ListenerStats {
+    /// Connections answered `429` for their client's share.
+    pub refused_per_client: AtomicU64,
+}
+
+/// Open connections by client address. Taken at a connection's open and
+/// close only, never per request.
+#[derive(Debug, Default)]
+struct Clients(Mutex<HashMap<IpAddr, usize>>);
+
+/// One open connection of a client; its count drops with it.
+struct ClientSlot {
+    clients: Arc<Clients>,
+    ip: IpAddr,
+}
+
+impl Clients {
+    /// A slot for `ip`, or `None` if it holds `max` already.
+    fn enter(self: &Arc<Self>, ip: IpAddr, max: usize) -> Option<ClientSlot> {
+        let mut open = self.0.lock().unwrap_or_else(|p| p.into_inner());
+        let n = open.entry(ip).or_insert(0);
+        if *n >= max {
+            return None;
+        }
+        *n += 1;
+        Some(ClientSlot {
+            clients: self.clone(),
+            ip,
+        })
+    }
+}
+
+impl Drop for ClientSlot {
+    fn drop(&mut self) {
+        let mut open = self.clients.0.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(n) = open.get_mut(&self.ip) {
+            *n -= 1;
+            if *n == 0 {
+                open.remove(&self.ip);
+            }
+        }
+    }
 }
 
 /// Serves `app` on `listener` until `stop` turns true, then asks every
@@ -37,9 +106,12 @@ pub async fn serve(
     listener: TcpListener,
     app: Router,
     limits: Limits,
+    stats: Arc<ListenerStats>,
     mut stop: watch::Receiver<bool>,
 ) {
     let slots = Arc::new(Semaphore::new(limits.max_connections));
+    let clients = Arc::new(Clients::default());
+    let refusals = Arc::new(Semaphore::new(REFUSALS_IN_FLIGHT));
     let mut connections = tokio::task::JoinSet::new();
     loop {
         let slot = tokio::select! {
@@ -49,9 +121,9 @@ pub async fn serve(
             },
             _ = stopped(&mut stop) => break,
         };
-        let stream = tokio::select! {
+        let (stream, peer) = tokio::select! {
             r = listener.accept() => match r {
-                Ok((stream, _)) => stream,
+                Ok(accepted) => accepted,
                 Err(e) => {
                     // Out of descriptors, or a connection reset before it
                     // was taken: not the listener's end.
@@ -63,10 +135,43 @@ pub async fn serve(
             _ = stopped(&mut stop) => break,
         };
         let _ = stream.set_nodelay(true);
+        let client = clients.enter(peer.ip(), limits.max_connections_per_client);
+        let refused = client.is_none();
+        // A refused connection gives its slot back at once and waits at
+        // most `REFUSAL_READ_TIMEOUT` for its request, so that the client
+        // reads the 429 rather than a reset. Refusals in flight are few;
+        // past them a refused connection is closed unanswered. Either way a
+        // client opening connections without end takes no slot from the
+        // others.
+        let (slot, refusal) = if refused {
+            stats.refused_per_client.fetch_add(1, Ordering::Relaxed);
+            drop(slot);
+            match refusals.clone().try_acquire_owned() {
+                Ok(r) => (None, Some(r)),
+                Err(_) => continue,
+            }
+        } else {
+            (Some(slot), None)
+        };
+        let header_read_timeout = if refused {
+            limits.header_read_timeout.min(REFUSAL_READ_TIMEOUT)
+        } else {
+            limits.header_read_timeout
+        };
+        let max_per_client = limits.max_connections_per_client;
         let app = app.clone();
         let service = hyper::service::service_fn(move |req: Request<Incoming>| {
             let mut app = app.clone();
             async move {
+                if refused {
+                    return Ok::<_, Infallible>(
+                        ApiError::TooManyConnections(format!(
+                            "this client address holds {max_per_client} open connections, \
+                             the service's max_connections_per_client: close one, or reuse it"
+                        ))
+                        .into_response(),
+                    );
+                }
                 Ok::<_, Infallible>(
                     app.call(req.map(Body::new))
                         .await
@@ -76,10 +181,11 @@ pub async fn serve(
         });
         let mut stop = stop.clone();
         connections.spawn(async move {
-            let _slot = slot;
+            let _held = (slot, client, refusal);
             let conn = hyper::server::conn::http1::Builder::new()
                 .timer(TokioTimer::new())
-                .header_read_timeout(limits.header_read_timeout)
+                .header_read_timeout(header_read_timeout)
+                .keep_alive(!refused)
                 .serve_connection(TokioIo::new(stream), service);
             let mut conn = pin!(conn);
             tokio::select! {

@@ -49,6 +49,8 @@ pub struct AppState {
     pub shutdown: tokio::sync::watch::Sender<bool>,
     /// Values that trajectory answers in flight may hold, all together.
     pub fetch_budget: Arc<tokio::sync::Semaphore>,
+    /// What the HTTP listener counts.
+    pub listener: Arc<http::ListenerStats>,
 }
 
 /// How long start-up waits for the Zenoh session before serving without
@@ -143,6 +145,7 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
         stopping: AtomicBool::new(false),
         shutdown: tokio::sync::watch::channel(false).0,
         fetch_budget: Arc::new(tokio::sync::Semaphore::new(fetch_budget)),
+        listener: Arc::default(),
     });
     let lifecycle = tokio::spawn(lifecycle(state.clone(), ended_rx));
     // The line tests and scripts wait for.
@@ -155,8 +158,15 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
     let limits = http::Limits {
         header_read_timeout: state.config.header_read_timeout,
         max_connections: state.config.max_connections,
+        max_connections_per_client: state.config.max_connections_per_client,
     };
-    let server = http::serve(listener, app, limits, state.shutdown.subscribe());
+    let server = http::serve(
+        listener,
+        app,
+        limits,
+        state.listener.clone(),
+        state.shutdown.subscribe(),
+    );
     let mut server = std::pin::pin!(server);
     let mut signal = std::pin::pin!(shutdown_signal());
     let mut bus_failed = None;

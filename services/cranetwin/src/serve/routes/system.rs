@@ -107,6 +107,11 @@ pub async fn metrics(State(state): State<AppStateRef>) -> impl IntoResponse {
         "cranetwin_paced_batches_total {}",
         st.paced_batches.load(Ordering::Relaxed)
     );
+    let _ = writeln!(
+        w,
+        "# HELP cranetwin_http_connections_refused_total Connections answered 429 because their client address held max_connections_per_client.\n# TYPE cranetwin_http_connections_refused_total counter\ncranetwin_http_connections_refused_total {}",
+        state.listener.refused_per_client.load(Ordering::Relaxed)
+    );
     let _ = writeln!(w, "# HELP cranetwin_feed_samples_accepted_total Live-feed samples accepted.\n# TYPE cranetwin_feed_samples_accepted_total counter");
     let _ = writeln!(
         w,

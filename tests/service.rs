@@ -1106,10 +1106,22 @@ fn slow_clients_connections_and_simulations_are_bounded() {
     assert_eq!(r.status, 503, "{}", r.text);
     assert_eq!(r.content_type, "application/problem+json");
     assert!(r.text.contains("max_simulations"), "{}", r.text);
+    // A running run is not deleted; once cancelled, it is, with its samples.
+    let r = svc.delete(&format!("/api/v1/runs/{first}"));
+    assert_eq!(r.status, 409, "{}", r.text);
+    assert!(r.text.contains("running"), "{}", r.text);
     let r = svc.post(&format!("/api/v1/runs/{first}/cancel"), &json!({}));
     assert_eq!(r.status, 202, "{}", r.text);
     let done = svc.wait_run(&first, Duration::from_secs(30));
     assert_eq!(done["status"], "cancelled", "{done}");
+    assert!(done["sample_count"].as_u64().unwrap() > 0, "{done}");
+    let r = svc.delete(&format!("/api/v1/runs/{first}"));
+    assert_eq!(r.status, 204, "{}", r.text);
+    let chunks = common::service::sqlite(
+        &db,
+        &format!("SELECT COUNT(*) FROM sample_chunks WHERE run_id = '{first}'"),
+    );
+    assert_eq!(chunks.trim(), "0");
     sim["scenario"]["duration_s"] = json!(1.0);
     let r = svc.post("/api/v1/simulations", &sim);
     assert_eq!(r.status, 202, "{}", r.text);
@@ -1423,6 +1435,7 @@ fn replays_of_the_recorded_feed(svc: &Service, run: &str) {
         live == csv(&replay),
         "the replay's trajectory differs from the live run's"
     );
+    let first_replay = replay;
 
     let mut other = gantry_twin(json!({"kind": "recorded", "run_id": run}));
     other["controller"]["law"]["gains"][0]["kp"] = json!(80000.0);
@@ -1430,7 +1443,7 @@ fn replays_of_the_recorded_feed(svc: &Service, run: &str) {
     let replay = start_transfer(svc, &other, &request);
     let done = svc.wait_run(&replay, Duration::from_secs(20));
     assert_eq!(done["status"], "finished", "{done}");
-    let (a, b) = (live, csv(&replay));
+    let (a, b) = (live.clone(), csv(&replay));
     assert_eq!(a.lines().count(), b.lines().count());
     assert!(a != b, "another controller gave the same trajectory");
 
@@ -1442,6 +1455,22 @@ fn replays_of_the_recorded_feed(svc: &Service, run: &str) {
     let r = svc.post(&format!("/api/v1/twins/{replayed}/transfers"), &request);
     assert_eq!(r.status, 422, "{}", r.text);
     assert!(r.text.contains("motion.run_id"), "{}", r.text);
+
+    // A run that a twin replays is kept; one that none replays is deleted,
+    // and the others keep their samples.
+    let r = svc.delete(&format!("/api/v1/runs/{run}"));
+    assert_eq!(r.status, 409, "{}", r.text);
+    assert!(r.text.contains("recorded motion of twin"), "{}", r.text);
+    let r = svc.delete(&format!("/api/v1/runs/{first_replay}"));
+    assert_eq!(r.status, 204, "{}", r.text);
+    assert_eq!(svc.get(&format!("/api/v1/runs/{first_replay}")).status, 404);
+    let r = svc.get(&format!("/api/v1/runs/{first_replay}/trajectory"));
+    assert_eq!(r.status, 404, "{}", r.text);
+    assert_eq!(
+        svc.delete(&format!("/api/v1/runs/{first_replay}")).status,
+        404
+    );
+    assert!(live == csv(run), "the recorded run changed");
 }
 
 #[test]

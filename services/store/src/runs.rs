@@ -80,6 +80,43 @@ impl Store {
         Ok((runs, count_from_sql(total)))
     }
 
+    /// Deletes an ended run with its samples and feed inputs (the only way
+    /// a run leaves the store: the service keeps every run until asked).
+    /// Returns the bytes of sample and input data it held, which SQLite
+    /// reuses for later runs (the file does not shrink). A run still
+    /// `queued` or `running` is `Conflict`: its stepper would go on
+    /// writing rows for a run that is gone.
+    pub async fn delete_run(&self, id: &str) -> Result<u64, StoreError> {
+        let mut tx = self.begin_write().await?;
+        let status: Option<String> = sqlx::query_scalar("SELECT status FROM runs WHERE id = ?")
+            .bind(id)
+            .fetch_optional(&mut *tx)
+            .await?;
+        let Some(status) = status else {
+            return Err(StoreError::not_found("run", id));
+        };
+        if status == RunStatus::Queued.as_str() || status == RunStatus::Running.as_str() {
+            return Err(StoreError::Conflict(format!(
+                "run '{id}' is {status}; cancel it first"
+            )));
+        }
+        let bytes: i64 = sqlx::query_scalar(
+            "SELECT (SELECT COALESCE(SUM(LENGTH(data)), 0) FROM sample_chunks WHERE run_id = ?) \
+                  + (SELECT COALESCE(SUM(LENGTH(data)), 0) FROM feed_input_chunks WHERE run_id = ?)",
+        )
+        .bind(id)
+        .bind(id)
+        .fetch_one(&mut *tx)
+        .await?;
+        // The chunks go with the run (ON DELETE CASCADE).
+        sqlx::query("DELETE FROM runs WHERE id = ?")
+            .bind(id)
+            .execute(&mut *tx)
+            .await?;
+        tx.commit().await?;
+        Ok(count_from_sql(bytes))
+    }
+
     /// The start-up sweep after a crash: every run still `queued` or
     /// `running` cannot be (no process is stepping it), so it becomes
     /// `interrupted` with [`INTERRUPTED_REASON`]; its samples up to the last
@@ -323,6 +360,57 @@ mod tests {
     use super::super::testing::{columns, new_run, new_twin, TempDb};
     use super::super::TwinState;
     use super::*;
+
+    #[tokio::test]
+    async fn an_ended_run_is_deleted_with_its_samples_and_a_running_one_is_not() {
+        let db = TempDb::new("run-delete");
+        let store = Store::open(db.path()).await.unwrap();
+        store.insert_twin(&new_twin("c1", "mv-a")).await.unwrap();
+        let w = super::super::Writer::spawn(store.clone());
+        for id in ["gone", "kept"] {
+            w.run_started(new_run(id, Some("c1"), 4, RunStatus::Running))
+                .unwrap();
+            w.append_samples(id, super::super::testing::rows(0, 500, 4))
+                .unwrap();
+        }
+        w.flush().await.unwrap();
+        let e = store.delete_run("gone").await.unwrap_err();
+        assert!(
+            matches!(e, StoreError::Conflict(ref m) if m.contains("running")),
+            "{e}"
+        );
+        let done = RunFinish {
+            status: RunStatus::Finished,
+            fault_reason: None,
+            metrics_json: None,
+            simulated_s: 25.0,
+        };
+        w.run_finished("gone", done).unwrap();
+        w.flush().await.unwrap();
+        // 500 rows of 4 values, 8 bytes each.
+        assert_eq!(store.delete_run("gone").await.unwrap(), 16_000);
+        assert!(matches!(
+            store.get_run("gone").await.unwrap_err(),
+            StoreError::NotFound { what: "run", .. }
+        ));
+        let chunks: i64 =
+            sqlx::query_scalar("SELECT COUNT(*) FROM sample_chunks WHERE run_id = 'gone'")
+                .fetch_one(store.pool())
+                .await
+                .unwrap();
+        assert_eq!(chunks, 0);
+        assert!(matches!(
+            store.delete_run("gone").await.unwrap_err(),
+            StoreError::NotFound { what: "run", .. }
+        ));
+        // The other run and the twin are untouched.
+        let t = store
+            .trajectory("kept", None, None, None, None)
+            .await
+            .unwrap();
+        assert_eq!(t.data, super::super::testing::rows(0, 500, 4));
+        store.get_twin("c1").await.unwrap();
+    }
 
     #[tokio::test]
     async fn run_lifecycle() {

@@ -10,7 +10,8 @@ use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use cranetwin_api::rest::{
-    Pace, Problem, Run, RunAccepted, RunList, RunStatus, SimulationRequest, Trajectory,
+    MotionSource, Pace, Problem, Run, RunAccepted, RunList, RunStatus, SimulationRequest,
+    Trajectory,
 };
 use cranetwin_twin::metrics::MetricsAccumulator;
 use serde::{Deserialize, Serialize};
@@ -261,6 +262,37 @@ pub async fn cancel(
             )))
         }
     }
+}
+
+/// Delete an ended run with its samples and recorded feed inputs.
+#[utoipa::path(delete, path = "/api/v1/runs/{id}", tag = "runs", params(("id" = String, Path, description = "run id")),
+    responses((status = 204, description = "Deleted; the space its samples took is reused by later runs."),
+        (status = 404, body = Problem),
+        (status = 409, body = Problem, description = "The run is queued or running (cancel it first), or a twin's `recorded` motion source replays it."),
+        (status = 503, body = Problem, description = "The database is busy (another process holds its write lock; with `Retry-After`) or the service is stopping; nothing was changed.")))]
+pub async fn delete(
+    State(state): State<AppStateRef>,
+    Path(id): Path<String>,
+) -> Result<StatusCode, ApiError> {
+    if state.registry.run(&id).is_some() {
+        return Err(ApiError::Conflict(format!(
+            "run {id} is running; cancel it first"
+        )));
+    }
+    // A twin whose motion replays this run would have nothing to replay.
+    // (A PATCH that names it while the store deletes gets its transfers
+    // refused as `motion.run_id: no run`.)
+    let replayed_by = state.registry.twins().into_iter().find(
+        |t| matches!(&t.lock().spec.motion, MotionSource::Recorded { run_id } if *run_id == id),
+    );
+    if let Some(t) = replayed_by {
+        return Err(ApiError::Conflict(format!(
+            "run {id} is the recorded motion of twin {}; change that twin's motion first",
+            t.id
+        )));
+    }
+    state.store.delete_run(&id).await?;
+    Ok(StatusCode::NO_CONTENT)
 }
 
 /// Most values (rows × channels) one trajectory response may hold.

@@ -291,7 +291,8 @@ pub async fn delete(
             t.id
         )));
     }
-    state.store.delete_run(&id).await?;
+    let bytes = state.store.delete_run(&id).await?;
+    eprintln!("cranetwin: deleted run {id} ({bytes} bytes of samples and feed inputs)");
     Ok(StatusCode::NO_CONTENT)
 }
 

@@ -22,6 +22,14 @@ fn start(name: &str) -> (Scratch, Service) {
     (dir, svc)
 }
 
+/// [`start`] with this configuration file (TOML).
+fn start_configured(name: &str, config: &str) -> (Scratch, Service) {
+    let dir = Scratch::new(name);
+    let db = dir.0.join("cranetwin.db");
+    let svc = Service::start_with(&dir.0, &db, free_port(), None, Some(config));
+    (dir, svc)
+}
+
 /// The OpenAPI document checked in at `api/openapi.json`.
 fn checked_in_openapi() -> Value {
     serde_json::from_str(&std::fs::read_to_string(root().join("api/openapi.json")).unwrap())
@@ -1030,14 +1038,9 @@ fn trajectory_fetches_share_a_memory_budget() {
 /// `max_simulations` are `503` until one has ended.
 #[test]
 fn slow_clients_connections_and_simulations_are_bounded() {
-    let dir = Scratch::new("slow-clients");
-    let db = dir.0.join("cranetwin.db");
-    let svc = Service::start_with(
-        &dir.0,
-        &db,
-        free_port(),
-        None,
-        Some("header_read_timeout_s = 1.0\nmax_connections = 3\nmax_simulations = 1\n"),
+    let (_dir, svc) = start_configured(
+        "slow-clients",
+        "header_read_timeout_s = 1.0\nmax_connections = 3\nmax_simulations = 1\n",
     );
     let addr = svc.base.trim_start_matches("http://").to_string();
     let t0 = Instant::now();
@@ -1118,7 +1121,7 @@ fn slow_clients_connections_and_simulations_are_bounded() {
     let r = svc.delete(&format!("/api/v1/runs/{first}"));
     assert_eq!(r.status, 204, "{}", r.text);
     let chunks = common::service::sqlite(
-        &db,
+        &svc.db,
         &format!("SELECT COUNT(*) FROM sample_chunks WHERE run_id = '{first}'"),
     );
     assert_eq!(chunks.trim(), "0");
@@ -1138,14 +1141,9 @@ fn slow_clients_connections_and_simulations_are_bounded() {
 /// without end.
 #[test]
 fn one_client_address_cannot_hold_every_connection() {
-    let dir = Scratch::new("per-client");
-    let db = dir.0.join("cranetwin.db");
-    let svc = Service::start_with(
-        &dir.0,
-        &db,
-        free_port(),
-        None,
-        Some("header_read_timeout_s = 20.0\nmax_connections = 3\nmax_connections_per_client = 2\n"),
+    let (_dir, svc) = start_configured(
+        "per-client",
+        "header_read_timeout_s = 20.0\nmax_connections = 3\nmax_connections_per_client = 2\n",
     );
     let addr: std::net::SocketAddr = svc.base.trim_start_matches("http://").parse().unwrap();
     let connect_from = |ip: [u8; 4]| {

@@ -90,17 +90,9 @@ pub struct SecondOrderSlidingMode<M, const N: usize> {
     model: Plant<M, N>,
     gains: SecondOrderGains,
     /// `u` (the commanded q̈_a), `w`, `ẇ`, σ_M, previous σ and its
-    /// direction of change.
-    u: DVector<f64>,
-    w: DVector<f64>,
-    w_dot: DVector<f64>,
-    sigma_m: DVector<f64>,
-    sigma_prev: DVector<f64>,
-    sigma_dir: Vec<f64>,
-    /// State of the substeps between samples: σ, s_w, the bracket of (6.17).
-    sigma: DVector<f64>,
-    s_w: DVector<f64>,
-    rhs: DVector<f64>,
+    /// direction of change, σ and s_w: on lanes, where the substeps
+    /// advance them.
+    internal: Substeps,
     last_t: Option<f64>,
     signals: Vec<f64>,
     report: DesignReport,
@@ -157,7 +149,7 @@ impl<const N: usize> Lanes<N> {
 const MAXA: usize = 4;
 
 /// The internal states of (6.15)-(6.18) on [`MAXA`] lanes, one per input,
-/// for the substeps between samples.
+/// which the substeps between samples advance.
 ///
 /// Every lane is computed, the unused ones (past the `m` inputs) on zeros:
 /// their gains and `G⁻¹` entries are zero, so they stay zero and add
@@ -181,6 +173,18 @@ struct Substeps {
 }
 
 impl Substeps {
+    const ZERO: Substeps = Substeps {
+        w: [0.0; MAXA],
+        w_dot: [0.0; MAXA],
+        u: [0.0; MAXA],
+        sigma: [0.0; MAXA],
+        sigma_m: [0.0; MAXA],
+        sigma_prev: [0.0; MAXA],
+        sigma_dir: [0.0; MAXA],
+        s_w: [0.0; MAXA],
+        rhs: [0.0; MAXA],
+    };
+
     /// `n` explicit Euler substeps of length `h` with the measured
     /// sliding vector `s` held; `g_inv_cols[j][i]` is `G⁻¹[i][j]`.
     #[allow(clippy::too_many_arguments)]
@@ -198,45 +202,49 @@ impl Substeps {
         let lw = lanes.lambda_w;
         let neg_lw = lw.map(|x| -x);
         let (xi_eta, psi_eta) = (lanes.xi_eta, lanes.psi_eta);
+        // On a copy, so that the loop keeps the lanes in registers rather
+        // than going through `self` (behind the controller) at every line.
+        let mut st = *self;
         for _ in 0..n {
             // σ chatters once sliding: the extremum test and the
             // direction's update are selects, not branches.
-            let sigma = zip(s, &self.w, |a, b| a - b);
-            let diff = zip(&sigma, &self.sigma_prev, |a, b| a - b);
+            let sigma = zip(s, &st.w, |a, b| a - b);
+            let diff = zip(&sigma, &st.sigma_prev, |a, b| a - b);
             let dir = diff.map(f64::signum);
             // Masks as all-ones or all-zero bit patterns, one per lane.
             let moved = diff.map(|d| mask(d != 0.0));
             let mut turned = [0u64; MAXA];
             for i in 0..MAXA {
-                let dir_known = mask(self.sigma_dir[i] != 0.0);
-                let dir_changed = mask(dir[i] != self.sigma_dir[i]);
+                let dir_known = mask(st.sigma_dir[i] != 0.0);
+                let dir_changed = mask(dir[i] != st.sigma_dir[i]);
                 turned[i] = mask(extremal) & moved[i] & dir_known & dir_changed;
             }
             for i in 0..MAXA {
-                self.sigma_m[i] = blend(turned[i], self.sigma_prev[i], self.sigma_m[i]);
-                self.sigma_dir[i] = blend(moved[i], dir[i], self.sigma_dir[i]);
+                st.sigma_m[i] = blend(turned[i], st.sigma_prev[i], st.sigma_m[i]);
+                st.sigma_dir[i] = blend(moved[i], dir[i], st.sigma_dir[i]);
             }
-            self.sigma = sigma;
-            self.sigma_prev = sigma;
-            let lw_w = zip(&lw, &self.w, |a, b| a * b);
-            self.s_w = zip(&self.w_dot, &lw_w, |a, b| a + b);
-            let damp = zip(&neg_lw, &self.w_dot, |a, b| a * b);
-            let sw = self.s_w.map(|x| switching(x, boundary_layer));
+            st.sigma = sigma;
+            st.sigma_prev = sigma;
+            let lw_w = zip(&lw, &st.w, |a, b| a * b);
+            st.s_w = zip(&st.w_dot, &lw_w, |a, b| a + b);
+            let damp = zip(&neg_lw, &st.w_dot, |a, b| a * b);
+            let sw = st.s_w.map(|x| switching(x, boundary_layer));
             let push = zip(&xi_eta, &sw, |a, b| a * b);
-            self.rhs = zip(&damp, &push, |a, b| a - b);
+            st.rhs = zip(&damp, &push, |a, b| a - b);
             // u̇ = G⁻¹ rhs, each lane summed over j in the order of a
             // matrix-vector product, then u += h u̇.
             let mut du = [0.0; MAXA];
-            for (col, r) in g_inv_cols.iter().zip(self.rhs) {
+            for (col, r) in g_inv_cols.iter().zip(st.rhs) {
                 du = zip(&du, col, |d, c| d + c * r);
             }
-            self.u = zip(&self.u, &du, |u, d| u + h * d);
-            let half_m = self.sigma_m.map(|x| 0.5 * x);
-            let arg = zip(&self.sigma, &half_m, |a, b| a - b);
+            st.u = zip(&st.u, &du, |u, d| u + h * d);
+            let half_m = st.sigma_m.map(|x| 0.5 * x);
+            let arg = zip(&st.sigma, &half_m, |a, b| a - b);
             let v = zip(&psi_eta, &arg, |p, a| p * switching(a, 0.0));
-            self.w = zip(&self.w, &self.w_dot, |w, wd| w + h * wd);
-            self.w_dot = zip(&self.w_dot, &v, |wd, v| wd + h * v);
+            st.w = zip(&st.w, &st.w_dot, |w, wd| w + h * wd);
+            st.w_dot = zip(&st.w_dot, &v, |wd, v| wd + h * v);
         }
+        *self = st;
     }
 }
 
@@ -260,12 +268,8 @@ fn zip(a: &[f64; MAXA], b: &[f64; MAXA], f: impl Fn(f64, f64) -> f64) -> [f64; M
 
 /// The first `m` values of `v` on the lanes, zeros after.
 fn lane_of(v: &DVector<f64>) -> [f64; MAXA] {
-    lane_of_slice(v.as_slice())
-}
-
-fn lane_of_slice(v: &[f64]) -> [f64; MAXA] {
     let mut a = [0.0; MAXA];
-    a[..v.len()].copy_from_slice(v);
+    a[..v.len()].copy_from_slice(v.as_slice());
     a
 }
 
@@ -320,21 +324,16 @@ impl<M: CraneModel<N>, const N: usize> SecondOrderSlidingMode<M, N> {
         if !(gains.boundary_layer.is_finite() && gains.boundary_layer >= 0.0) {
             return Err("boundary_layer: must be non-negative".into());
         }
-        let sigma_m = sm.clone();
+        let internal = Substeps {
+            sigma_m: lane_of(sm),
+            ..Substeps::ZERO
+        };
         let lanes = Lanes::of(&gains);
         Ok(Self {
             model,
             lanes,
             gains,
-            u: DVector::zeros(m),
-            w: DVector::zeros(m),
-            w_dot: DVector::zeros(m),
-            sigma_m,
-            sigma_prev: DVector::zeros(m),
-            sigma_dir: vec![0.0; m],
-            sigma: DVector::zeros(m),
-            s_w: DVector::zeros(m),
-            rhs: DVector::zeros(m),
+            internal,
             last_t: None,
             signals: vec![0.0; 4 * m],
             report: DesignReport::default(),
@@ -471,11 +470,12 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
 
         let dt_sample = match self.last_t {
             None => {
-                self.w.as_mut_slice().copy_from_slice(&s[..ma]);
-                self.w_dot.fill(0.0);
-                self.u.fill(0.0);
-                self.sigma_prev.fill(0.0);
-                self.sigma_dir.iter_mut().for_each(|d| *d = 0.0);
+                let st = &mut self.internal;
+                st.w = s;
+                st.w_dot = [0.0; MAXA];
+                st.u = [0.0; MAXA];
+                st.sigma_prev = [0.0; MAXA];
+                st.sigma_dir = [0.0; MAXA];
                 0.0
             }
             Some(t0) => (m.t - t0).max(0.0),
@@ -483,22 +483,12 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
         self.last_t = Some(m.t);
         let h = dt_sample / g_.substeps as f64;
         let extremal = matches!(g_.sigma_m, SigmaM::Extremal(_));
+        let st = &mut self.internal;
         for (i, si) in s.iter().enumerate().take(ma) {
-            self.sigma[i] = si - self.w[i];
-            self.s_w[i] = self.w_dot[i] + lanes.lambda_w[i] * self.w[i];
+            st.sigma[i] = si - st.w[i];
+            st.s_w[i] = st.w_dot[i] + lanes.lambda_w[i] * st.w[i];
         }
         if h > 0.0 {
-            let mut st = Substeps {
-                w: lane_of(&self.w),
-                w_dot: lane_of(&self.w_dot),
-                u: lane_of(&self.u),
-                sigma: lane_of(&self.sigma),
-                sigma_m: lane_of(&self.sigma_m),
-                sigma_prev: lane_of(&self.sigma_prev),
-                sigma_dir: lane_of_slice(&self.sigma_dir),
-                s_w: lane_of(&self.s_w),
-                rhs: [0.0; MAXA],
-            };
             // G⁻¹ by columns, zero outside the m × m block.
             let mut g_inv_cols = [[0.0; MAXA]; MAXA];
             for (j, col) in g_inv_cols.iter_mut().enumerate().take(ma) {
@@ -515,22 +505,11 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
                 extremal,
                 g_.boundary_layer,
             );
-            let store =
-                |v: &mut DVector<f64>, a: &[f64; MAXA]| v.as_mut_slice().copy_from_slice(&a[..ma]);
-            store(&mut self.w, &st.w);
-            store(&mut self.w_dot, &st.w_dot);
-            store(&mut self.u, &st.u);
-            store(&mut self.sigma, &st.sigma);
-            store(&mut self.sigma_m, &st.sigma_m);
-            store(&mut self.sigma_prev, &st.sigma_prev);
-            store(&mut self.s_w, &st.s_w);
-            store(&mut self.rhs, &st.rhs);
-            self.sigma_dir.copy_from_slice(&st.sigma_dir[..ma]);
         }
         for (i, o) in out.iter_mut().enumerate().take(ma) {
             let mut v = 0.0;
             for (k, &a) in act.iter().enumerate() {
-                v += g_in_inv[(i, k)] * (self.u[k] - drift[a]);
+                v += g_in_inv[(i, k)] * (st.u[k] - drift[a]);
             }
             *o = v;
         }
@@ -541,9 +520,10 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
             });
         }
         self.signals[..ma].copy_from_slice(&s[..ma]);
-        self.signals[ma..2 * ma].copy_from_slice(self.sigma.as_slice());
-        self.signals[2 * ma..3 * ma].copy_from_slice(self.s_w.as_slice());
-        self.signals[3 * ma..].copy_from_slice(self.u.as_slice());
+        let st = &self.internal;
+        self.signals[ma..2 * ma].copy_from_slice(&st.sigma[..ma]);
+        self.signals[2 * ma..3 * ma].copy_from_slice(&st.s_w[..ma]);
+        self.signals[3 * ma..].copy_from_slice(&st.u[..ma]);
         Ok(())
     }
 
@@ -563,7 +543,7 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
     fn reset(&mut self) {
         self.last_t = None;
         let (SigmaM::Extremal(v) | SigmaM::Fixed(v)) = &self.gains.sigma_m;
-        self.sigma_m.copy_from(v);
+        self.internal.sigma_m = lane_of(v);
     }
 
     fn inertial_terms(&self) -> Option<&SharedTerms<N>> {
@@ -649,18 +629,7 @@ mod tests {
                 *v = g[i][j];
             }
         }
-        let zero = Substeps {
-            w: [0.0; MAXA],
-            w_dot: [0.0; MAXA],
-            u: [0.0; MAXA],
-            sigma: [0.0; MAXA],
-            sigma_m: [0.0; MAXA],
-            sigma_prev: [0.0; MAXA],
-            sigma_dir: [0.0; MAXA],
-            s_w: [0.0; MAXA],
-            rhs: [0.0; MAXA],
-        };
-        let (mut lanes_st, mut loop_st) = (zero, zero);
+        let (mut lanes_st, mut loop_st) = (Substeps::ZERO, Substeps::ZERO);
         // Sliding variables that start away from zero and are then held
         // near it, so that σ and s_w chatter and σ_M is updated.
         for k in 0..400 {

@@ -33,8 +33,9 @@
 //! 1.5-2 × slower on 2026-12-16 than on 2026-12-15), so the service's
 //! figures are read against this one, taken in the same run. It runs
 //! three times: with one twin per core (`physics_only`); with the largest
-//! count's twins spread over the cores and each visited in turn for two
-//! steps, as the workers visit them (`physics_interleaved`: what stepping
+//! count's twins spread over the cores and each visited in turn for the
+//! steps a worker's tick spans, as the workers visit them
+//! (`physics_interleaved`: what stepping
 //! many twins costs the memory hierarchy); and with those twins paced to
 //! the wall clock at the workers' tick, asleep in between
 //! (`physics_paced`: what pacing costs), all before any of the service's

@@ -118,14 +118,14 @@ impl From<StoreError> for ApiError {
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         let status = self.status();
-        let busy = matches!(self, ApiError::Busy(_) | ApiError::TooManyConnections(_));
+        let retry_later = matches!(self, ApiError::Busy(_) | ApiError::TooManyConnections(_));
         let body = serde_json::to_vec(&self.problem()).unwrap_or_default();
         let mut r = (status, body).into_response();
         r.headers_mut().insert(
             header::CONTENT_TYPE,
             HeaderValue::from_static("application/problem+json"),
         );
-        if busy {
+        if retry_later {
             r.headers_mut()
                 .insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
         }

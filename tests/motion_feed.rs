@@ -575,25 +575,28 @@ fn tss1_feed_over_zenoh_matches_the_equivalent_synthetic_sea() {
     let (w_h, w_r) = (TAU / heave_t, TAU / roll_t);
 
     let sg = |window: u64| serde_json::json!({"kind": "savitzky_golay", "window": window});
+    let sg3 =
+        |window: u64| serde_json::json!({"kind": "savitzky_golay", "window": window, "order": 3});
+    let sg15 = serde_json::json!({"heave": sg(15), "roll": sg(15), "pitch": sg(15), "yaw": sg(15)});
+    let sg25_cubic =
+        serde_json::json!({"heave": sg3(25), "roll": sg3(25), "pitch": sg3(25), "yaw": sg3(25)});
+    // (name, rate estimator, playout delay in s)
     let estimators = [
-        (
-            "savitzky_golay_15",
-            Some(
-                serde_json::json!({"heave": sg(15), "roll": sg(15), "pitch": sg(15), "yaw": sg(15)}),
-            ),
-        ),
-        ("parabola_default", None),
+        ("savitzky_golay_15", Some(sg15), 0.0),
+        ("parabola_default", None, 0.0),
+        ("savitzky_golay_25_cubic", Some(sg25_cubic.clone()), 0.0),
+        ("savitzky_golay_25_cubic_delay_200ms", Some(sg25_cubic), 0.2),
     ];
     let mut live_twins = Vec::new();
-    for (name, estimator) in &estimators {
+    for (name, estimator, delay_s) in &estimators {
         let mut sensor = serde_json::json!({"format": "tss1"});
         if let Some(e) = estimator {
             sensor["rate_estimator"] = e.clone();
         }
         let mut spec = example.clone();
         spec["name"] = serde_json::json!(format!("live {name}"));
-        spec["motion"] =
-            serde_json::json!({"kind": "zenoh", "key": key, "timeout_s": 1.0, "sensor": sensor});
+        spec["motion"] = serde_json::json!({"kind": "zenoh", "key": key, "timeout_s": 1.0,
+            "playout_delay_s": delay_s, "sensor": sensor});
         live_twins.push(svc.create_twin(&spec));
     }
 
@@ -744,7 +747,7 @@ fn tss1_feed_over_zenoh_matches_the_equivalent_synthetic_sea() {
         worst
     };
     let mut worst_live = Vec::new();
-    for (i, (name, _)) in estimators.iter().enumerate() {
+    for (i, (name, _, _)) in estimators.iter().enumerate() {
         let (cols, live) = svc.trajectory(&live_runs[i]);
         assert_eq!(cols, columns);
         let (_, same_sea) = if i == 0 {
@@ -773,6 +776,17 @@ fn tss1_feed_over_zenoh_matches_the_equivalent_synthetic_sea() {
     assert!(
         worst_live[0].1 <= 1.0,
         "the live TSS1 run leaves the bound: {worst_live:?}"
+    );
+    // The order-3 fit over 25 samples, 200 ms behind the feed (BENCHMARKS.md,
+    // "Live feeds with a playout delay"): measured at 0.11-0.13 of the
+    // bound, asserted within 0.5. Its run time 0 stands for the sender's
+    // time 200 ms before the transfer was planned (`epoch_unix_s`, which
+    // the synthetic sea is lined up with): a run that was not behind its
+    // feed by that much would be 200 ms off its sea, about 0.9 of the
+    // bound (twice the 100 ms sensitivity, over 2.25 of it).
+    assert!(
+        worst_live[3].1 <= 0.5,
+        "the delayed live TSS1 run leaves half the bound: {worst_live:?}"
     );
 }
 

@@ -815,6 +815,16 @@ fn values_that_could_never_run_are_refused_when_given() {
             json!({"motion": {"kind": "zenoh", "key": "vessels/*/motion"}}),
             "motion.key",
         ),
+        // A run further behind its feed than the feed's timeout would
+        // fault on a feed that talks.
+        (
+            json!({"motion": {"kind": "rest", "timeout_s": 1.0, "playout_delay_s": 1.0}}),
+            "motion.playout_delay_s",
+        ),
+        (
+            json!({"motion": {"kind": "zenoh", "playout_delay_s": -0.05}}),
+            "motion.playout_delay_s",
+        ),
         (
             json!({"wind": {"mean_speed_m_s": 5.0, "direction_rad": 0.0, "seed": 1},
                    "wind_velocity_m_s": [{"kind": "constant", "value": 1.0}, {"kind": "constant", "value": 0.0}]}),
@@ -1407,6 +1417,50 @@ fn a_rest_feed_drives_a_realtime_transfer_and_a_silent_feed_faults_it() {
     assert_eq!(done["status"], "faulted", "{done}");
     let why = done["fault_reason"].as_str().unwrap();
     assert!(why.contains("stale") && why.contains("invalid"), "{done}");
+
+    // 0.3 s behind the feed: run time 0 stands for the sender's time 0.3 s
+    // before the transfer was planned, and the fault still comes 0.5 s
+    // after the newest sample on the wall clock.
+    let r = svc.send(
+        "PATCH",
+        &format!("/api/v1/twins/{twin_id}"),
+        &json!({"motion": {"kind": "rest", "timeout_s": 0.5, "playout_delay_s": 0.3}}).to_string(),
+    );
+    assert_eq!(r.status, 200, "{}", r.text);
+    assert_eq!(r.json()["motion"]["playout_delay_s"], 0.3, "{}", r.text);
+    let newest = now_s();
+    svc.post(
+        &format!("/api/v1/twins/{twin_id}/feed"),
+        &json!({"samples": [sample(newest, 0.0)]}),
+    );
+    let before = now_s();
+    let run = start_transfer(
+        &svc,
+        &twin_id,
+        &json!({"target": {"y": 0.5}, "planner": {"kind": "smooth_step", "duration_s": 5.0}}),
+    );
+    let after = now_s();
+    let done = svc.wait_run(&run, Duration::from_secs(20));
+    assert_eq!(done["status"], "faulted", "{done}");
+    assert!(
+        done["fault_reason"].as_str().unwrap().contains("stale"),
+        "{done}"
+    );
+    let epoch = done["epoch_unix_s"].as_f64().unwrap();
+    assert!(
+        (before - 0.3 - 1e-3..=after - 0.3 + 1e-3).contains(&epoch),
+        "epoch {epoch}, planned within [{before}, {after}]"
+    );
+    // The newest sample sits at run time newest − epoch (a little over
+    // 0.3 s), which the run reaches 0.3 s later on the wall clock; it
+    // faults 0.5 s after the sample's time, at run time a little over
+    // 0.5 s (0.8 s without the compensation).
+    let faulted_at = done["simulated_s"].as_f64().unwrap();
+    let due = newest - epoch + 0.5 - 0.3;
+    assert!(
+        (faulted_at - due).abs() < 0.05,
+        "faulted at run time {faulted_at} s, due at {due} s: {done}"
+    );
 }
 
 /// The feed `run` received, replayed as fast as possible on another twin:

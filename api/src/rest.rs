@@ -37,6 +37,12 @@ pub enum MotionSource {
         key: Option<String>,
         #[serde(default = "default_feed_timeout")]
         timeout_s: f64,
+        /// How far a run stays behind the feed, s, in `[0, timeout_s)`
+        /// (default 0): with a delay longer than the feed's latency and
+        /// sample period, the run's vessel moves between samples that
+        /// have arrived instead of extrapolating past the newest one.
+        #[serde(default, skip_serializing_if = "is_zero")]
+        playout_delay_s: f64,
         #[serde(default, skip_serializing_if = "SensorOptions::is_default")]
         sensor: SensorOptions,
     },
@@ -46,6 +52,9 @@ pub enum MotionSource {
     Rest {
         #[serde(default = "default_feed_timeout")]
         timeout_s: f64,
+        /// As for `zenoh`.
+        #[serde(default, skip_serializing_if = "is_zero")]
+        playout_delay_s: f64,
         #[serde(default, skip_serializing_if = "SensorOptions::is_default")]
         sensor: SensorOptions,
     },
@@ -147,10 +156,42 @@ pub fn default_feed_timeout() -> f64 {
     1.0
 }
 
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
+/// The timing of a live feed: how long it may stay silent, and how far a
+/// run stays behind it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeedTiming {
+    pub timeout_s: f64,
+    pub playout_delay_s: f64,
+}
+
 impl MotionSource {
     /// Live sources are paced to the wall clock, always.
     pub fn is_live(&self) -> bool {
         matches!(self, MotionSource::Zenoh { .. } | MotionSource::Rest { .. })
+    }
+
+    /// The feed timing of a live source (`zenoh`, `rest`).
+    pub fn feed_timing(&self) -> Option<FeedTiming> {
+        match self {
+            MotionSource::Zenoh {
+                timeout_s,
+                playout_delay_s,
+                ..
+            }
+            | MotionSource::Rest {
+                timeout_s,
+                playout_delay_s,
+                ..
+            } => Some(FeedTiming {
+                timeout_s: *timeout_s,
+                playout_delay_s: *playout_delay_s,
+            }),
+            _ => None,
+        }
     }
 }
 
@@ -568,10 +609,11 @@ pub struct Run {
     pub created_at: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub finished_at: Option<String>,
-    /// A transfer's run time 0 on the service's clock, s since the Unix
-    /// epoch: `t_run = t_sender − epoch_unix_s` for live-feed samples (and
-    /// what a synthetic sea needs to line up with a recorded one). Once the
-    /// run is stored.
+    /// The sender-clock time a transfer's run time 0 stands for, s since
+    /// the Unix epoch: when it was planned on the service's clock, less
+    /// its feed's `playout_delay_s`. `t_run = t_sender − epoch_unix_s` for
+    /// live-feed samples (and what a synthetic sea needs to line up with a
+    /// recorded one). Once the run is stored.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub epoch_unix_s: Option<f64>,
 }

@@ -19,7 +19,7 @@ use cranetwin_dynamics::Environment;
 
 use crate::build::{self, BoxedProfile, BuildError};
 use crate::scenario::{PayloadChange, ReferenceSpec, Scenario};
-use crate::track::{TrackReject, TrackSample, VesselTrack};
+use crate::track::{Between, TrackReject, TrackSample, VesselTrack};
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum RunError {
@@ -195,9 +195,13 @@ pub enum StepStatus {
 pub struct LiveFeed {
     /// Samples already received (run time), newest last.
     pub track: VesselTrack,
-    /// The run faults when it gets further than this past the newest
-    /// sample, s.
+    /// The run faults when the newest sample is older than this on the
+    /// feed's clock, s.
     pub timeout_s: f64,
+    /// How far the run is behind the feed's clock, s: run time `t` stands
+    /// for the feed's `t + playout_delay_s`, so the feed has been silent
+    /// for `t + playout_delay_s − newest` at step `t`.
+    pub playout_delay_s: f64,
     /// Recorded inputs still to be pushed, in order (a replay).
     scheduled: std::collections::VecDeque<FeedInput>,
     /// Inputs taken since the owner last collected them.
@@ -219,13 +223,32 @@ impl LiveFeed {
         Self {
             track: VesselTrack::live(keep_s),
             timeout_s,
+            playout_delay_s: 0.0,
             scheduled: Default::default(),
             recorded: Vec::new(),
         }
     }
 
+    /// The same feed with the run `playout_delay_s` behind it (the
+    /// caller maps sample times so that they are). A delayed run moves
+    /// the vessel between samples by their local models
+    /// ([`Between::LocalModels`]): it spends its time between samples,
+    /// whose derivatives are often estimates.
+    pub fn delayed(self, playout_delay_s: f64) -> Self {
+        let between = if playout_delay_s > 0.0 {
+            Between::LocalModels
+        } else {
+            Between::Hermite
+        };
+        Self {
+            playout_delay_s,
+            track: self.track.between(between),
+            ..self
+        }
+    }
+
     /// The feed a run recorded, pushed again before the steps it arrived
-    /// at. `keep_s` and `timeout_s` must be the recorded run's.
+    /// at. `keep_s`, `timeout_s` and the delay must be the recorded run's.
     pub fn replay(keep_s: f64, timeout_s: f64, inputs: Vec<FeedInput>) -> Self {
         Self {
             scheduled: inputs.into(),
@@ -403,6 +426,14 @@ where
         let exo = build::exogenous::<N>(s)?;
         if let Some(feed) = &live {
             build::positive("feed.timeout_s", feed.timeout_s)?;
+            let d = feed.playout_delay_s;
+            if !(d.is_finite() && (0.0..feed.timeout_s).contains(&d)) {
+                return Err(BuildError::new(
+                    "feed.playout_delay_s",
+                    format!("must be in [0, timeout_s = {} s)", feed.timeout_s),
+                )
+                .into());
+            }
         }
         let roll_refs: Vec<(usize, f64)> = s
             .reference
@@ -541,13 +572,13 @@ where
         if let Some(feed) = &mut self.live {
             feed.replay_due(self.k as u64);
             let newest = feed.track.newest_t().unwrap_or(f64::NEG_INFINITY);
-            if t - newest > feed.timeout_s && self.fault.is_none() {
+            let silent_s = t + feed.playout_delay_s - newest;
+            if silent_s > feed.timeout_s && self.fault.is_none() {
                 self.fault = Some(Fault {
                     t_s: t,
                     reason: if newest.is_finite() {
                         format!(
-                            "feed: stale, no motion sample for {:.3} s (timeout {} s)",
-                            t - newest,
+                            "feed: stale, no motion sample for {silent_s:.3} s (timeout {} s)",
                             feed.timeout_s
                         )
                     } else {

@@ -12,6 +12,18 @@
 //! acceleration; how long that may last is the caller's choice (a feed
 //! timeout), see [`VesselTrack::newest_t`].
 //!
+//! A run behind its feed (a playout delay) spends its time between samples,
+//! often of an estimator that fits each one's pose, rate and acceleration
+//! from quantised values: neighbouring fits disagree by a fraction of the
+//! quantum, and a Hermite segment that meets both ends exactly turns that
+//! into accelerations many times the sea's (a 1 cm heave quantum at 50 Hz,
+//! Savitzky-Golay over 15 samples: 16 m/s² rms against 0.33 m/s² of sea).
+//! Such a track ([`Between::LocalModels`]) instead blends the two samples'
+//! own local models, `(p + v τ + a τ²/2, v + a τ, a)` from each end,
+//! linearly across the segment: pose, rate and acceleration are each
+//! continuous, and the acceleration between two samples stays between
+//! theirs.
+//!
 //! Only heave, roll, pitch and yaw are measured (what an MRU reports);
 //! surge and sway stay zero.
 
@@ -56,6 +68,19 @@ struct Knot {
     measured_v: bool,
 }
 
+/// How a track moves the vessel between two samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Between {
+    /// Hermite interpolation: quintic when both samples carry rates and
+    /// accelerations, cubic otherwise; exact at the samples, and of high
+    /// order for samples that are themselves exact.
+    #[default]
+    Hermite,
+    /// A linear blend of the two samples' local models (module doc):
+    /// robust to samples whose derivatives are estimates.
+    LocalModels,
+}
+
 /// Samples in time order, with what is needed to evaluate between them.
 #[derive(Debug, Clone, Default)]
 pub struct VesselTrack {
@@ -63,6 +88,7 @@ pub struct VesselTrack {
     /// Knots older than this before the newest are dropped (live feeds keep
     /// a bounded window; replays keep everything).
     keep_s: Option<f64>,
+    between: Between,
 }
 
 fn finite(v: &Measured) -> bool {
@@ -80,7 +106,13 @@ impl VesselTrack {
         Self {
             knots: VecDeque::new(),
             keep_s: Some(keep_s),
+            between: Between::Hermite,
         }
+    }
+
+    /// The same track, moving the vessel between samples as `between` says.
+    pub fn between(self, between: Between) -> Self {
+        Self { between, ..self }
     }
 
     /// A replay track from rows `[t_s, heave_m, roll_rad, pitch_rad,
@@ -231,8 +263,31 @@ impl VesselTrack {
         // The segment [k0, k1] holding t.
         let j = self.knots.partition_point(|k| k.t <= t);
         let (k0, k1) = (self.knots[j - 1], self.knots[j]);
-        hermite(&k0, &k1, t)
+        match self.between {
+            Between::Hermite => hermite(&k0, &k1, t),
+            Between::LocalModels => blend(&k0, &k1, t),
+        }
     }
+}
+
+/// The local models of both ends, `(p + v τ + a τ²/2, v + a τ, a)`,
+/// weighted linearly from `k0` (at its time) to `k1` (at its time).
+fn blend(k0: &Knot, k1: &Knot, t: f64) -> (Measured, Measured, Measured) {
+    let w = (t - k0.t) / (k1.t - k0.t);
+    let (t0, t1) = (t - k0.t, t - k1.t);
+    let mut p = [0.0; 4];
+    let mut v = [0.0; 4];
+    let mut a = [0.0; 4];
+    for d in 0..4 {
+        let p0 = k0.p[d] + k0.v[d] * t0 + 0.5 * k0.a[d] * t0 * t0;
+        let p1 = k1.p[d] + k1.v[d] * t1 + 0.5 * k1.a[d] * t1 * t1;
+        let v0 = k0.v[d] + k0.a[d] * t0;
+        let v1 = k1.v[d] + k1.a[d] * t1;
+        p[d] = (1.0 - w) * p0 + w * p1;
+        v[d] = (1.0 - w) * v0 + w * v1;
+        a[d] = (1.0 - w) * k0.a[d] + w * k1.a[d];
+    }
+    (p, v, a)
 }
 
 /// Hermite interpolation on one segment: quintic when both ends carry
@@ -407,6 +462,71 @@ mod tests {
         );
         let cubic = errors(&sampled(20.0, 20.0, true, false), 1.0, 19.0);
         assert!(cubic.0 < 1e-6, "{cubic:?}");
+    }
+
+    #[test]
+    fn local_models_are_exact_on_a_parabola_and_close_on_the_sea() {
+        // Both ends' local models are the same parabola: the blend is it.
+        let mut track = VesselTrack::replay().between(Between::LocalModels);
+        let f = |t: f64| (0.3 + 0.2 * t - 0.7 * t * t, 0.2 - 1.4 * t, -1.4);
+        for k in 0..5 {
+            let t = 0.05 * k as f64;
+            let (p, v, a) = f(t);
+            track
+                .push(TrackSample {
+                    t,
+                    pose: [p, 0.0, 0.0, 0.0],
+                    rate: Some([v, 0.0, 0.0, 0.0]),
+                    acceleration: Some([a, 0.0, 0.0, 0.0]),
+                })
+                .unwrap();
+        }
+        for t in [0.013, 0.07, 0.149, 0.18] {
+            let (p, v, a) = track.measured_at(t);
+            let (ep, ev, ea) = f(t);
+            assert!((p[0] - ep).abs() < 1e-15, "{t}: {} {ep}", p[0]);
+            assert!((v[0] - ev).abs() < 1e-14, "{t}: {} {ev}", v[0]);
+            assert!((a[0] - ea).abs() < 1e-14, "{t}: {} {ea}", a[0]);
+        }
+        // Exact samples of the sea at 20 Hz: each local model's Taylor
+        // error bounds the blend's, with J the largest jerk (the heave is
+        // 0.5 m at 0.8 rad/s: J = 0.256 m/s³): J h³/6 in pose, J h²/2 in
+        // rate, J h in acceleration.
+        let track = sampled(20.0, 20.0, true, true).between(Between::LocalModels);
+        let (p, v, a) = errors(&track, 1.0, 19.0);
+        let jerk = 0.5 * 0.8f64.powi(3);
+        let h: f64 = 0.05;
+        assert!(p <= jerk * h.powi(3) / 6.0, "{p}");
+        assert!(v <= jerk * h * h / 2.0, "{v}");
+        assert!(a <= jerk * h, "{a}");
+    }
+
+    #[test]
+    fn local_models_keep_the_acceleration_between_the_samples_where_hermite_does_not() {
+        // Samples of a nearly still vessel whose fitted poses disagree by
+        // a fraction of a 1 cm quantum (what an estimator on quantised
+        // heave gives), with estimated rates and accelerations near zero.
+        let knots: Vec<TrackSample> = (0..10)
+            .map(|k| TrackSample {
+                t: 0.02 * k as f64,
+                pose: [if k % 2 == 0 { 0.002 } else { -0.002 }, 0.0, 0.0, 0.0],
+                rate: Some([0.01, 0.0, 0.0, 0.0]),
+                acceleration: Some([if k % 3 == 0 { 0.1 } else { -0.1 }, 0.0, 0.0, 0.0]),
+            })
+            .collect();
+        let peak = |between: Between| {
+            let mut track = VesselTrack::replay().between(between);
+            for s in &knots {
+                track.push(*s).unwrap();
+            }
+            (0..1800)
+                .map(|i| track.measured_at(0.0001 * i as f64).2[0].abs())
+                .fold(0.0, f64::max)
+        };
+        let (blend, hermite) = (peak(Between::LocalModels), peak(Between::Hermite));
+        assert!(blend <= 0.1 * (1.0 + 1e-12), "{blend}");
+        // 4 mm of disagreement over 20 ms: tens of m/s².
+        assert!(hermite > 50.0, "{hermite}");
     }
 
     #[test]

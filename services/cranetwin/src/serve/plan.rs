@@ -3,7 +3,7 @@
 //! `cranetwin simulate` on it repeats a run on a synthetic sea bit for bit.
 
 use cranetwin_api::rest::{
-    MotionSource, Pace, Planner, SwayReference, TransferRequest, TwinCreate,
+    FeedTiming, MotionSource, Pace, Planner, SwayReference, TransferRequest, TwinCreate,
 };
 use cranetwin_dynamics::model::CoordinateKind;
 use cranetwin_dynamics::spec::AnyPlant;
@@ -33,7 +33,10 @@ pub fn twin_field(scenario_field: &str) -> String {
     if scenario_field == "initial" {
         return "initial_q".to_string();
     }
-    if let Some(rest) = scenario_field.strip_prefix("sea.") {
+    if let Some(rest) = scenario_field
+        .strip_prefix("sea.")
+        .or_else(|| scenario_field.strip_prefix("feed."))
+    {
         return format!("motion.{rest}");
     }
     scenario_field.to_string()
@@ -161,14 +164,11 @@ pub fn validate_twin(spec: &TwinCreate, current_q: &[f64]) -> Result<(), ApiErro
     }
     super::sensor::SensorPipeline::for_source(&spec.motion)
         .map_err(|(field, reason)| ApiError::invalid(field, reason))?;
+    if let Some(timing) = spec.motion.feed_timing() {
+        feed_timing(timing)?;
+    }
     match &spec.motion {
-        MotionSource::Zenoh { key, timeout_s, .. } => {
-            if let Some(k) = key {
-                feed_key(k)?;
-            }
-            feed_timeout(*timeout_s)?;
-        }
-        MotionSource::Rest { timeout_s, .. } => feed_timeout(*timeout_s)?,
+        MotionSource::Zenoh { key: Some(k), .. } => feed_key(k)?,
         MotionSource::Recorded { run_id } if run_id.is_empty() || run_id.len() > 64 => {
             return Err(ApiError::invalid("motion.run_id", "must be a run id"));
         }
@@ -220,15 +220,26 @@ pub fn validate_twin(spec: &TwinCreate, current_q: &[f64]) -> Result<(), ApiErro
     Ok(())
 }
 
-fn feed_timeout(t: f64) -> Result<(), ApiError> {
-    if t.is_finite() && t > 0.0 && t <= 60.0 {
-        Ok(())
-    } else {
-        Err(ApiError::invalid(
+fn feed_timing(timing: FeedTiming) -> Result<(), ApiError> {
+    let FeedTiming {
+        timeout_s,
+        playout_delay_s,
+    } = timing;
+    if !(timeout_s.is_finite() && timeout_s > 0.0 && timeout_s <= 60.0) {
+        return Err(ApiError::invalid(
             "motion.timeout_s",
             "must be in (0, 60] s",
-        ))
+        ));
     }
+    // A run further behind the feed than its timeout would fault on a
+    // feed that is not silent.
+    if !(playout_delay_s.is_finite() && (0.0..timeout_s).contains(&playout_delay_s)) {
+        return Err(ApiError::invalid(
+            "motion.playout_delay_s",
+            format!("must be in [0, timeout_s = {timeout_s} s)"),
+        ));
+    }
+    Ok(())
 }
 
 /// Every coordinate held where it is (swing angles at zero).

@@ -4,7 +4,7 @@
 //! replay pushes each before the same step, so the vessel moves exactly as
 //! it did in the recorded run, under whatever controller the twin has now.
 
-use cranetwin_api::rest::MotionSource;
+use cranetwin_api::rest::{FeedTiming, MotionSource};
 use cranetwin_store::{Store, FEED_INPUT_WIDTH};
 use cranetwin_twin::track::TrackSample;
 use cranetwin_twin::{FeedInput, LiveFeed};
@@ -13,8 +13,13 @@ use super::error::ApiError;
 
 /// Seconds of samples a live track keeps beyond the feed timeout. A replay
 /// must keep the same, so both take it from here.
-pub fn live_keep_s(timeout_s: f64) -> f64 {
+fn live_keep_s(timeout_s: f64) -> f64 {
     2.0 + timeout_s
+}
+
+/// The empty live feed of a run on a source with this timing.
+pub fn live_feed(timing: FeedTiming) -> LiveFeed {
+    LiveFeed::live(live_keep_s(timing.timeout_s), timing.timeout_s).delayed(timing.playout_delay_s)
 }
 
 /// The store's layout of inputs (`cranetwin_store::feed_inputs`).
@@ -65,11 +70,9 @@ pub async fn recorded_feed(store: &Store, run_id: &str) -> Result<LiveFeed, ApiE
         .get("twin")
         .and_then(|t| t.get("motion"))
         .and_then(|m| serde_json::from_value(m.clone()).ok());
-    let timeout_s = match motion {
-        Some(MotionSource::Zenoh { timeout_s, .. } | MotionSource::Rest { timeout_s, .. }) => {
-            timeout_s
-        }
-        Some(MotionSource::Recorded { .. }) => {
+    let timing = match motion.as_ref().map(|m| (m, m.feed_timing())) {
+        Some((_, Some(timing))) => timing,
+        Some((MotionSource::Recorded { .. }, _)) => {
             // A replay of a replay replays the original.
             return Err(ApiError::invalid(
                 field,
@@ -90,7 +93,10 @@ pub async fn recorded_feed(store: &Store, run_id: &str) -> Result<LiveFeed, ApiE
             format!("run '{run_id}' recorded no feed input"),
         ));
     }
-    Ok(LiveFeed::replay(live_keep_s(timeout_s), timeout_s, inputs))
+    Ok(
+        LiveFeed::replay(live_keep_s(timing.timeout_s), timing.timeout_s, inputs)
+            .delayed(timing.playout_delay_s),
+    )
 }
 
 #[cfg(test)]

@@ -269,10 +269,9 @@ fn accept(
 /// How long the twin's live feed may stay silent (its `timeout_s`; other
 /// sources take no samples, and get the default).
 fn feed_timeout_s(motion: &MotionSource) -> f64 {
-    match motion {
-        MotionSource::Zenoh { timeout_s, .. } | MotionSource::Rest { timeout_s, .. } => *timeout_s,
-        _ => cranetwin_api::rest::default_feed_timeout(),
-    }
+    motion
+        .feed_timing()
+        .map_or_else(cranetwin_api::rest::default_feed_timeout, |t| t.timeout_s)
 }
 
 /// Feed samples accepted and rejected by this node, for `/metrics`.

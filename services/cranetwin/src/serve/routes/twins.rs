@@ -539,27 +539,28 @@ fn launch(
         TwinState::Idle => {}
     }
     let scenario = plan::transfer(&i.spec, &i.current_q, req, &format!("transfer {run_id}"))?;
-    let epoch_s = unix_now_s();
+    let planned_unix_s = unix_now_s();
     let planned_at = std::time::Instant::now();
-    let live = match &i.spec.motion {
-        MotionSource::Zenoh { timeout_s, .. } | MotionSource::Rest { timeout_s, .. } => {
-            let newest = i.feed_newest_s;
-            match newest {
-                Some(t) if epoch_s - t <= *timeout_s => {}
+    // The sender-clock time run time 0 stands for: a run on a delayed
+    // feed is that far behind it.
+    let mut epoch_s = planned_unix_s;
+    let live = match (&i.spec.motion, i.spec.motion.feed_timing()) {
+        (_, Some(timing)) => {
+            let timeout_s = timing.timeout_s;
+            match i.feed_newest_s {
+                Some(t) if planned_unix_s - t <= timeout_s => {}
                 Some(t) => {
                     return Err(ApiError::Conflict(format!(
                         "the twin's motion feed is stale: newest sample {:.3} s old (timeout {timeout_s} s)",
-                        epoch_s - t
+                        planned_unix_s - t
                     )))
                 }
                 None => return Err(ApiError::Conflict("the twin's motion feed has sent no sample yet".into())),
             }
-            Some(LiveFeed::live(
-                recorded::live_keep_s(*timeout_s),
-                *timeout_s,
-            ))
+            epoch_s -= timing.playout_delay_s;
+            Some(recorded::live_feed(timing))
         }
-        MotionSource::Recorded { run_id } => {
+        (MotionSource::Recorded { run_id }, _) => {
             match (
                 recorded_run.as_deref() == Some(run_id.as_str()),
                 recorded_feed,
@@ -573,7 +574,7 @@ fn launch(
                 }
             }
         }
-        _ => None,
+        (_, None) => None,
     };
     let is_live = live.is_some() && i.spec.motion.is_live();
     let mut stepper = cranetwin_twin::stepper(&scenario, live).map_err(|e| match e {
@@ -597,9 +598,10 @@ fn launch(
         stepper.as_ref(),
     );
     let telemetry_every = ((1.0 / (i.spec.telemetry_hz * scenario.step_s)).round() as usize).max(1);
-    // `epoch_unix_s`: the service-clock time of run time 0, which maps a
-    // live feed's sender times to run time (and lines a synthetic sea up
-    // with a recorded one).
+    // `epoch_unix_s`: the sender-clock time of run time 0 (the moment the
+    // run was planned, less the feed's playout delay), which maps a live
+    // feed's sender times to run time (and lines a synthetic sea up with a
+    // recorded one).
     let config = serde_json::json!({"twin": i.spec, "transfer": req, "scenario": run.scenario,
         "epoch_unix_s": epoch_s})
     .to_string();

@@ -1,0 +1,215 @@
+//! A run behind its live feed by a playout delay moves the vessel between
+//! samples that have arrived, instead of extrapolating past the newest
+//! one; its staleness fault still counts the feed's silence on the feed's
+//! clock. The reference is the same sea given as a synthetic regular sea
+//! (the run at time `τ` sees the feed's `τ − d`), stepped in the same
+//! scenario: independent of the track that the live runs go through.
+
+use cranetwin_dynamics::vessel::{RegularWaves, Sinusoid};
+use cranetwin_twin::scenario::{InitialState, ReferenceSpec, SeaSpec};
+use cranetwin_twin::track::TrackSample;
+use cranetwin_twin::{stepper, LiveFeed, RunError, Scenario, StepStatus};
+
+const W_RAD_S: f64 = 1.1;
+/// The sensor's period, s.
+const PERIOD_S: f64 = 0.05;
+
+/// The 2-SMC of Sec. 6.3.1 holding the 3-D gantry where it is (y = 0,
+/// l = 10 m, no sway) on the vessel: the sea is all that moves it, so the
+/// runs' differences are their seas', not a transfer's transient.
+fn scenario() -> Scenario {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/6.3.1-smc2-gantry-3d.json"
+    );
+    let mut s: Scenario = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    s.sea = SeaSpec::Still;
+    s.duration_s = 6.0;
+    s.initial = InitialState {
+        q: vec![0.0, 10.0, 0.0, 0.0],
+        q_dot: None,
+    };
+    s.reference = [0.0, 10.0, 0.0, 0.0]
+        .map(|value| ReferenceSpec::Hold { value })
+        .to_vec();
+    s
+}
+
+/// The sensor's sample `i` on its own clock (heave, roll, pitch, yaw), and
+/// when it arrives on the run's: late by a latency of 10 ms and a jitter of
+/// up to 30 ms, without rates. It has been sending for a second when the
+/// run starts (a transfer needs a feed that is not stale).
+fn sensor(i: usize) -> (f64, TrackSample) {
+    let t = -1.0 + i as f64 * PERIOD_S;
+    let late = 0.01 + 0.03 * (((i * 7919) % 13) as f64 / 13.0);
+    let w = W_RAD_S;
+    (
+        t + late,
+        TrackSample {
+            t,
+            pose: [
+                0.3 * (w * t).sin(),
+                0.02 * (w * t).cos(),
+                0.01 * (w * t).sin(),
+                0.0,
+            ],
+            rate: None,
+            acceleration: None,
+        },
+    )
+}
+
+/// The sensor's sea as seen by a run `delay_s` behind it: sea time
+/// `τ − delay_s` at run time `τ`.
+fn synthetic(delay_s: f64) -> Scenario {
+    let phase = -W_RAD_S * delay_s;
+    let wave = |a: f64, extra: f64| vec![Sinusoid::new(a, W_RAD_S, phase + extra)];
+    let mut s = scenario();
+    s.sea = SeaSpec::Regular {
+        waves: RegularWaves {
+            heave: wave(0.3, 0.0),
+            roll: wave(0.02, std::f64::consts::FRAC_PI_2),
+            pitch: wave(0.01, 0.0),
+            ..Default::default()
+        },
+    };
+    s
+}
+
+/// Rows of a run, stepped to its end.
+fn rows(
+    s: &Scenario,
+    live: Option<LiveFeed>,
+    mut feed: impl FnMut(f64) -> Vec<TrackSample>,
+) -> Vec<Vec<f64>> {
+    let mut st = stepper(s, live).unwrap();
+    let mut row = vec![0.0; st.layout().width()];
+    let mut out = Vec::new();
+    loop {
+        for sample in feed(st.t()) {
+            st.push_motion(sample).unwrap();
+        }
+        let status = st.step(&mut row);
+        out.push(row.clone());
+        if status != StepStatus::Continue {
+            assert_eq!(status, StepStatus::Finished, "{:?}", st.fault());
+            return out;
+        }
+    }
+}
+
+/// A live run `delay_s` behind the sensor: what has arrived by a step's
+/// time goes in first, at run time `t + delay_s` (the service's mapping:
+/// its epoch is the planning time less the delay).
+fn live(s: &Scenario, delay_s: f64, stop_after_s: f64) -> Vec<Vec<f64>> {
+    let mut next = 0;
+    rows(
+        s,
+        Some(LiveFeed::live(3.0, 0.5).delayed(delay_s)),
+        move |t| {
+            let mut due = Vec::new();
+            while sensor(next).0 <= t && sensor(next).1.t <= stop_after_s {
+                let mut sample = sensor(next).1;
+                sample.t += delay_s;
+                due.push(sample);
+                next += 1;
+            }
+            due
+        },
+    )
+}
+
+/// The largest difference of each coordinate over a run.
+fn worst(a: &[Vec<f64>], b: &[Vec<f64>], columns: std::ops::Range<usize>) -> Vec<f64> {
+    assert_eq!(a.len(), b.len());
+    columns
+        .map(|j| {
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| (x[j] - y[j]).abs())
+                .fold(0.0, f64::max)
+        })
+        .collect()
+}
+
+#[test]
+fn a_delayed_run_interpolates_where_a_prompt_one_extrapolates() {
+    let s = scenario();
+    let names = stepper(&s, None).unwrap().layout().coordinates.clone();
+    let q = 1..1 + names.len();
+    let prompt = worst(
+        &live(&s, 0.0, f64::INFINITY),
+        &rows(&synthetic(0.0), None, |_| vec![]),
+        q.clone(),
+    );
+    // Latency + jitter + period is at most 90 ms: 100 ms covers it.
+    let delayed = worst(
+        &live(&s, 0.1, f64::INFINITY),
+        &rows(&synthetic(0.1), None, |_| vec![]),
+        q,
+    );
+    eprintln!(
+        "largest differences to the sea of {names:?}: prompt {prompt:?}, delayed {delayed:?}"
+    );
+    for (j, name) in names.iter().enumerate() {
+        let (p, d) = (prompt[j], delayed[j]);
+        match name.as_str() {
+            // What the sea moves: the trolley's tracking error and the
+            // swing. Measured 22 × closer.
+            "y" | "theta" => {
+                assert!(p < 0.05, "{name}: prompt {p}");
+                assert!(
+                    d * 10.0 <= p,
+                    "{name}: delayed {d:.3e} is not 10 × closer than prompt {p:.3e}"
+                );
+            }
+            // Held by the loop to about a micrometre or microradian either
+            // way.
+            _ => assert!(p.max(d) < 1e-5, "{name}: prompt {p:.3e}, delayed {d:.3e}"),
+        }
+    }
+}
+
+#[test]
+fn a_delayed_run_faults_when_its_feed_has_been_silent_for_the_timeout() {
+    let mut s = scenario();
+    s.duration_s = 4.0;
+    // The sensor's last sample is at 2.0 s on its clock; the timeout is
+    // 0.5 s: prompt or delayed, the run faults at 2.5 s of run time (the
+    // wall clock), not 2.5 s + the delay.
+    for delay_s in [0.0, 0.1, 0.3] {
+        let mut st = stepper(&s, Some(LiveFeed::live(3.0, 0.5).delayed(delay_s))).unwrap();
+        let mut row = vec![0.0; st.layout().width()];
+        let mut next = 0;
+        loop {
+            while sensor(next).0 <= st.t() && sensor(next).1.t <= 2.0 {
+                let mut sample = sensor(next).1;
+                sample.t += delay_s;
+                st.push_motion(sample).unwrap();
+                next += 1;
+            }
+            if st.step(&mut row) != StepStatus::Continue {
+                break;
+            }
+        }
+        let fault = st.fault().expect("the run faults");
+        assert!(
+            (fault.t_s - 2.5).abs() <= 2.0 * s.step_s,
+            "delay {delay_s} s: faulted at {} s: {}",
+            fault.t_s,
+            fault.reason
+        );
+        assert!(fault.reason.contains("stale"), "{}", fault.reason);
+    }
+}
+
+#[test]
+fn a_delay_that_is_not_below_the_timeout_is_refused() {
+    let s = scenario();
+    for delay_s in [-0.01, 0.5, 0.7, f64::NAN] {
+        match stepper(&s, Some(LiveFeed::live(3.0, 0.5).delayed(delay_s))) {
+            Err(RunError::Build(e)) => assert_eq!(e.field, "feed.playout_delay_s"),
+            Ok(_) => panic!("delay {delay_s} s accepted"),
+        }
+    }
+}

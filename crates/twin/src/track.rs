@@ -17,7 +17,8 @@
 //! from quantised values: neighbouring fits disagree by a fraction of the
 //! quantum, and a Hermite segment that meets both ends exactly turns that
 //! into accelerations many times the sea's (a 1 cm heave quantum at 50 Hz,
-//! Savitzky-Golay over 15 samples: 16 m/s² rms against 0.33 m/s² of sea).
+//! Savitzky-Golay over 15 samples: 16 m/s² rms against 0.33 m/s² of sea,
+//! `bench/quantised_heave_between_samples.py`).
 //! Such a track ([`Between::LocalModels`]) instead blends the two samples'
 //! own local models, `(p + v τ + a τ²/2, v + a τ, a)` from each end,
 //! linearly across the segment: pose, rate and acceleration are each

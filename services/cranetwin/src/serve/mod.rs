@@ -180,14 +180,17 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
                     Ok(Ok(refused)) => {
                         eprintln!("cranetwin: the zenoh session is open");
                         // Faulted in memory by the bus; stored so, as at
-                        // start-up, until a PATCH mends them.
-                        for r in refused {
-                            let _ = state.writer.twin_state(
-                                &r.twin_id,
-                                store::TwinState::Faulted,
-                                Some(r.reason),
-                            );
-                        }
+                        // start-up, until a PATCH mends them. In each
+                        // twin's document turn: a PATCH that mended one
+                        // meanwhile is what the store keeps.
+                        let st = state.clone();
+                        tokio::spawn(async move {
+                            for r in refused {
+                                if let Some(twin) = st.registry.twin(&r.twin_id) {
+                                    store_twin_as_it_is(&st, &twin, "its refused feed").await;
+                                }
+                            }
+                        });
                     }
                     // The session gave up (a client whose `connect.timeout_ms`
                     // ran out): the service stops, as it would at start-up.
@@ -392,6 +395,46 @@ fn hang_at_rest(coordinates: &[Coordinate], q: &mut [f64]) {
     }
 }
 
+/// Stores a twin's document (spec, pose, state, fault) as it is in memory
+/// when its turn comes, after a change made in memory only (`what`, for
+/// the log): a PATCH made meanwhile is kept, not overwritten, since the
+/// PATCH stores in its turn too. A database another process keeps locked
+/// is waited for, as the writer waits with a run's samples and end (each
+/// attempt waits out the busy timeout), so that a restart finds the twin
+/// as it was left.
+async fn store_twin_as_it_is(state: &AppState, twin: &TwinEntry, what: &str) {
+    let since = Instant::now();
+    loop {
+        let turn = twin.document_writes.lock().await;
+        let update = {
+            let i = twin.lock();
+            let stored = StoredTwin {
+                spec: i.spec.clone(),
+                current_q: i.current_q.clone(),
+            };
+            store::TwinUpdate {
+                spec_json: Some(serde_json::to_string(&stored).unwrap_or_default()),
+                state: Some(store_state(i.state)),
+                fault_reason: i.fault_reason.clone(),
+                ..Default::default()
+            }
+        };
+        let stored = state.store.update_twin(&twin.id, &update).await;
+        drop(turn);
+        match stored {
+            Err(err)
+                if err.is_busy()
+                    && since.elapsed() < store::HOLD_WHILE_BUSY
+                    && !state.stopping.load(Ordering::Acquire) => {}
+            Err(err) => {
+                eprintln!("cranetwin: twin {}: could not store {what}: {err}", twin.id);
+                return;
+            }
+            Ok(_) => return,
+        }
+    }
+}
+
 /// Persists what the workers report at the end of each run and announces
 /// it (Zenoh events key, SSE).
 async fn lifecycle(state: Arc<AppState>, mut ended: mpsc::UnboundedReceiver<RunEnded>) {
@@ -429,44 +472,7 @@ async fn lifecycle(state: Arc<AppState>, mut ended: mpsc::UnboundedReceiver<RunE
                 hang_at_rest(plant.coordinates(), &mut i.current_q);
             }
         }
-        // A database another process keeps locked is waited for, as the
-        // writer waits with the run's samples and end (each attempt waits
-        // out the busy timeout), so that a restart finds the twin where
-        // the run left it. Each attempt stores the twin as it is then, in
-        // its turn: a PATCH made while this waited is kept, not overwritten.
-        let since = Instant::now();
-        loop {
-            let turn = twin.document_writes.lock().await;
-            let update = {
-                let i = twin.lock();
-                let stored = StoredTwin {
-                    spec: i.spec.clone(),
-                    current_q: i.current_q.clone(),
-                };
-                store::TwinUpdate {
-                    spec_json: Some(serde_json::to_string(&stored).unwrap_or_default()),
-                    state: Some(store_state(i.state)),
-                    fault_reason: i.fault_reason.clone(),
-                    ..Default::default()
-                }
-            };
-            let stored = state.store.update_twin(&twin.id, &update).await;
-            drop(turn);
-            match stored {
-                Err(err)
-                    if err.is_busy()
-                        && since.elapsed() < store::HOLD_WHILE_BUSY
-                        && !state.stopping.load(Ordering::Acquire) => {}
-                Err(err) => {
-                    eprintln!(
-                        "cranetwin: twin {}: could not store the end of run {}: {err}",
-                        twin.id, e.run.id
-                    );
-                    break;
-                }
-                Ok(_) => break,
-            }
-        }
+        store_twin_as_it_is(&state, &twin, &format!("the end of run {}", e.run.id)).await;
         let payload: Arc<str> = Arc::from(event.as_str());
         state.bus_handle.send(BusMsg::Put {
             key: Arc::from(keys::events_key(&twin.vessel, &twin.id).as_str()),

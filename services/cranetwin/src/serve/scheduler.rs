@@ -161,7 +161,9 @@ pub struct Job {
     pub scenario_name: String,
     pub record_every: usize,
     pub telemetry_every: usize,
-    /// Unix time of run time 0, s (maps live-feed sender time to run time).
+    /// The sender-clock time run time 0 stands for, s since the Unix epoch
+    /// (maps live-feed sender time to run time; the planning time less the
+    /// feed's playout delay).
     pub epoch_s: f64,
     pub state_key: Option<Arc<str>>,
     /// The controller's sample period: a paced run further behind than

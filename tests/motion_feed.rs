@@ -650,10 +650,18 @@ fn tss1_feed_over_zenoh_matches_the_equivalent_synthetic_sea() {
         .map(|t| svc.transfer(t, &transfer))
         .collect();
     let mut epochs = Vec::new();
-    for run in &live_runs {
+    let mut extrapolated = Vec::new();
+    for (run, (name, _, _)) in live_runs.iter().zip(&estimators) {
         let done = svc.wait_run(run, Duration::from_secs(30));
         assert_eq!(done["status"], "finished", "{done}");
         epochs.push(done["epoch_unix_s"].as_f64().expect("epoch_unix_s"));
+        let feed = &done["metrics"]["feed"];
+        eprintln!("live TSS1 ({name}): {feed}");
+        extrapolated.push(
+            feed["extrapolated_fraction"]
+                .as_f64()
+                .expect("feed metrics"),
+        );
     }
     let _ = feed.kill();
     let _ = feed.wait();
@@ -788,6 +796,11 @@ fn tss1_feed_over_zenoh_matches_the_equivalent_synthetic_sea() {
         worst_live[3].1 <= 0.5,
         "the delayed live TSS1 run leaves half the bound: {worst_live:?}"
     );
+    // A run as late as its feed is past the newest sample at every step;
+    // 200 ms behind a 50 Hz feed on loopback, hardly ever (only when a
+    // sample comes over 180 ms late).
+    assert!(extrapolated[0] > 0.9, "{extrapolated:?}");
+    assert!(extrapolated[3] < 0.05, "{extrapolated:?}");
 }
 
 /// Every MRU format the emulator speaks reaches a twin over Zenoh: the

@@ -74,6 +74,10 @@ pub struct Metrics {
     /// The controller's design results (chapter-5 surfaces, certificates).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub design: Option<cranetwin_control::controller::DesignReport>,
+    /// A run on a live feed: how it stood to the feed's samples (from the
+    /// stepper, not the rows; the owner of the run fills it in).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feed: Option<crate::run::FeedMetrics>,
 }
 
 /// The metrics of a run computed one row at a time, in constant memory: a
@@ -322,6 +326,7 @@ impl MetricsAccumulator {
                 })
                 .collect(),
             design,
+            feed: None,
         }
     }
 }

@@ -41,6 +41,19 @@ pub const MAX_INITIAL_Q_DOT: f64 = 1e3;
 /// Longest control period, s.
 pub const MAX_CONTROL_PERIOD_S: f64 = 1.0;
 
+/// How a run on a live feed stood to the feed's samples: a run past the
+/// newest sample extrapolates it. For an operator choosing a playout
+/// delay: a delayed run that still extrapolates is not delayed enough for
+/// its feed's latency and jitter.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct FeedMetrics {
+    /// Steps whose end lay past the newest sample, over all steps.
+    pub extrapolated_fraction: f64,
+    /// How far a step's end lay past the newest sample at most, s (0 if
+    /// none did).
+    pub max_extrapolation_s: f64,
+}
+
 /// Why a run stopped early.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Fault {
@@ -206,6 +219,11 @@ pub struct LiveFeed {
     scheduled: std::collections::VecDeque<FeedInput>,
     /// Inputs taken since the owner last collected them.
     recorded: Vec<FeedInput>,
+    /// Steps taken, those that ended past the newest sample, and the
+    /// furthest past it, s ([`FeedMetrics`]).
+    steps: u64,
+    extrapolated_steps: u64,
+    max_extrapolation_s: f64,
 }
 
 /// One motion sample a run's track took, and the step before which it took
@@ -226,6 +244,21 @@ impl LiveFeed {
             playout_delay_s: 0.0,
             scheduled: Default::default(),
             recorded: Vec::new(),
+            steps: 0,
+            extrapolated_steps: 0,
+            max_extrapolation_s: 0.0,
+        }
+    }
+
+    /// How the run has stood to the feed's samples so far.
+    pub fn metrics(&self) -> FeedMetrics {
+        FeedMetrics {
+            extrapolated_fraction: if self.steps == 0 {
+                0.0
+            } else {
+                self.extrapolated_steps as f64 / self.steps as f64
+            },
+            max_extrapolation_s: self.max_extrapolation_s,
         }
     }
 
@@ -298,6 +331,9 @@ pub trait TwinStepper: Send {
     /// Moves the feed inputs taken since the last call into `out` (none
     /// without a live feed).
     fn take_feed_inputs(&mut self, out: &mut Vec<FeedInput>);
+    /// How the run has stood to its live feed's samples (`None` without
+    /// one).
+    fn feed_metrics(&self) -> Option<FeedMetrics>;
     /// The vessel pose the crane feels at `t` (surge, sway, heave, roll,
     /// pitch, yaw) and where base, rope top and payload stand in the ground
     /// frame at coordinates `q` ([`Plant::schematic`]), for drawing.
@@ -573,6 +609,15 @@ where
             feed.replay_due(self.k as u64);
             let newest = feed.track.newest_t().unwrap_or(f64::NEG_INFINITY);
             let silent_s = t + feed.playout_delay_s - newest;
+            if newest.is_finite() {
+                // The step's last stage is at t + h.
+                let ahead_s = t + self.h - newest;
+                feed.steps += 1;
+                if ahead_s > 0.0 {
+                    feed.extrapolated_steps += 1;
+                    feed.max_extrapolation_s = feed.max_extrapolation_s.max(ahead_s);
+                }
+            }
             if silent_s > feed.timeout_s && self.fault.is_none() {
                 self.fault = Some(Fault {
                     t_s: t,
@@ -743,6 +788,10 @@ where
         if let Some(feed) = &mut self.live {
             out.append(&mut feed.recorded);
         }
+    }
+
+    fn feed_metrics(&self) -> Option<FeedMetrics> {
+        self.live.as_ref().map(LiveFeed::metrics)
     }
 
     fn fail(&mut self, reason: String) {

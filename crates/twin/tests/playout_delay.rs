@@ -8,7 +8,7 @@
 use cranetwin_dynamics::vessel::{RegularWaves, Sinusoid};
 use cranetwin_twin::scenario::{InitialState, ReferenceSpec, SeaSpec};
 use cranetwin_twin::track::TrackSample;
-use cranetwin_twin::{stepper, LiveFeed, RunError, Scenario, StepStatus};
+use cranetwin_twin::{stepper, FeedMetrics, LiveFeed, RunError, Scenario, StepStatus};
 
 const W_RAD_S: f64 = 1.1;
 /// The sensor's period, s.
@@ -76,12 +76,12 @@ fn synthetic(delay_s: f64) -> Scenario {
     s
 }
 
-/// Rows of a run, stepped to its end.
-fn rows(
+/// Rows of a run, stepped to its end, and how it stood to its feed.
+fn run(
     s: &Scenario,
     live: Option<LiveFeed>,
     mut feed: impl FnMut(f64) -> Vec<TrackSample>,
-) -> Vec<Vec<f64>> {
+) -> (Vec<Vec<f64>>, Option<FeedMetrics>) {
     let mut st = stepper(s, live).unwrap();
     let mut row = vec![0.0; st.layout().width()];
     let mut out = Vec::new();
@@ -93,7 +93,7 @@ fn rows(
         out.push(row.clone());
         if status != StepStatus::Continue {
             assert_eq!(status, StepStatus::Finished, "{:?}", st.fault());
-            return out;
+            return (out, st.feed_metrics());
         }
     }
 }
@@ -101,9 +101,9 @@ fn rows(
 /// A live run `delay_s` behind the sensor: what has arrived by a step's
 /// time goes in first, at run time `t + delay_s` (the service's mapping:
 /// its epoch is the planning time less the delay).
-fn live(s: &Scenario, delay_s: f64, stop_after_s: f64) -> Vec<Vec<f64>> {
+fn live(s: &Scenario, delay_s: f64, stop_after_s: f64) -> (Vec<Vec<f64>>, FeedMetrics) {
     let mut next = 0;
-    rows(
+    let (rows, feed) = run(
         s,
         Some(LiveFeed::live(3.0, 0.5).delayed(delay_s)),
         move |t| {
@@ -116,7 +116,15 @@ fn live(s: &Scenario, delay_s: f64, stop_after_s: f64) -> Vec<Vec<f64>> {
             }
             due
         },
-    )
+    );
+    (rows, feed.expect("a live run has feed metrics"))
+}
+
+/// The rows of a run on its scenario's own sea.
+fn synthetic_rows(s: &Scenario) -> Vec<Vec<f64>> {
+    let (rows, feed) = run(s, None, |_| vec![]);
+    assert_eq!(feed, None);
+    rows
 }
 
 /// The largest difference of each coordinate over a run.
@@ -137,25 +145,29 @@ fn a_delayed_run_interpolates_where_a_prompt_one_extrapolates() {
     let s = scenario();
     let names = stepper(&s, None).unwrap().layout().coordinates.clone();
     let q = 1..1 + names.len();
-    let prompt = worst(
-        &live(&s, 0.0, f64::INFINITY),
-        &rows(&synthetic(0.0), None, |_| vec![]),
-        q.clone(),
-    );
+    let (prompt_rows, prompt_feed) = live(&s, 0.0, f64::INFINITY);
+    let prompt = worst(&prompt_rows, &synthetic_rows(&synthetic(0.0)), q.clone());
     // Latency + jitter + period is at most 90 ms: 100 ms covers it.
-    let delayed = worst(
-        &live(&s, 0.1, f64::INFINITY),
-        &rows(&synthetic(0.1), None, |_| vec![]),
-        q,
-    );
+    let (delayed_rows, delayed_feed) = live(&s, 0.1, f64::INFINITY);
+    let delayed = worst(&delayed_rows, &synthetic_rows(&synthetic(0.1)), q);
     eprintln!(
-        "largest differences to the sea of {names:?}: prompt {prompt:?}, delayed {delayed:?}"
+        "largest differences to the sea of {names:?}: prompt {prompt:?}, delayed {delayed:?}; \
+         feed: prompt {prompt_feed:?}, delayed {delayed_feed:?}"
     );
+    // The prompt run is past the newest sample at every step (samples are
+    // 10-40 ms late): up to a period and the longest latency, 90 ms, and
+    // a step; the delayed one never is.
+    assert!(prompt_feed.extrapolated_fraction > 0.99, "{prompt_feed:?}");
+    assert!(
+        (0.08..=0.09 + 2.0 * s.step_s).contains(&prompt_feed.max_extrapolation_s),
+        "{prompt_feed:?}"
+    );
+    assert_eq!(delayed_feed, FeedMetrics::default());
     for (j, name) in names.iter().enumerate() {
         let (p, d) = (prompt[j], delayed[j]);
         match name.as_str() {
             // What the sea moves: the trolley's tracking error and the
-            // swing. Measured 22 × closer.
+            // swing. Measured 15-16 × closer.
             "y" | "theta" => {
                 assert!(p < 0.05, "{name}: prompt {p}");
                 assert!(

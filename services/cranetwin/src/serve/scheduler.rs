@@ -697,12 +697,13 @@ fn finish(mut job: Job, status: StoredStatus, fault: Option<String>, sinks: &Sin
     }
     flush(&mut job, sinks);
     let fault_value = job.stepper.fault().cloned();
-    let metrics = job.acc.finish(
+    let mut metrics = job.acc.finish(
         &job.scenario_name,
         job.stepper.layout(),
         fault_value,
         job.stepper.design().cloned(),
     );
+    metrics.feed = job.stepper.feed_metrics();
     let simulated_s = if job.k > 0 { job.row[0] } else { 0.0 };
     let fault_reason = match status {
         StoredStatus::Faulted | StoredStatus::Stopped => fault.clone(),

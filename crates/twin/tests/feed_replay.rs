@@ -3,41 +3,15 @@
 //! replay sees the same motion by construction: the track's inputs are the
 //! recorded ones; the service's end-to-end test runs one.)
 
-use cranetwin_twin::scenario::SeaSpec;
+mod common;
+
 use cranetwin_twin::track::TrackSample;
 use cranetwin_twin::{stepper, FeedInput, LiveFeed, Scenario, StepStatus};
 
-fn scenario() -> Scenario {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/6.3.1-smc2-gantry-3d.json"
-    );
-    let mut s: Scenario = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    s.sea = SeaSpec::Still;
-    s.duration_s = 6.0;
-    s
-}
-
-/// A 20 Hz sensor whose samples arrive late by a jitter of up to 30 ms (so
-/// the track extrapolates between arrivals), without rates.
+/// The sensor of `common`, from time 0, late by up to 30 ms (so the track
+/// extrapolates between arrivals).
 fn sensor(i: usize) -> (f64, TrackSample) {
-    let t = i as f64 * 0.05;
-    let jitter = 0.03 * (((i * 7919) % 13) as f64 / 13.0);
-    let w = 1.1;
-    (
-        t + jitter,
-        TrackSample {
-            t,
-            pose: [
-                0.3 * (w * t).sin(),
-                0.02 * (w * t).cos(),
-                0.01 * (w * t).sin(),
-                0.0,
-            ],
-            rate: None,
-            acceleration: None,
-        },
-    )
+    common::sensor(i, 0.0, 0.0)
 }
 
 /// Steps a run, feeding it as the sensor arrives; the rows and the inputs.
@@ -78,7 +52,7 @@ fn run_replay(s: &Scenario, inputs: &[FeedInput]) -> (Vec<f64>, Vec<FeedInput>) 
 
 #[test]
 fn a_recorded_feed_replays_bit_for_bit() {
-    let s = scenario();
+    let s = common::smc2_gantry_3d();
     let (live, inputs) = run_live(&s);
     assert!(inputs.len() > 100, "{} inputs", inputs.len());
     // Samples arrived between steps, late: some after several steps.

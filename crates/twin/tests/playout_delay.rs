@@ -5,26 +5,19 @@
 //! (the run at time `τ` sees the feed's `τ − d`), stepped in the same
 //! scenario: independent of the track that the live runs go through.
 
+mod common;
+
+use common::W_RAD_S;
 use cranetwin_dynamics::vessel::{RegularWaves, Sinusoid};
 use cranetwin_twin::scenario::{InitialState, ReferenceSpec, SeaSpec};
 use cranetwin_twin::track::TrackSample;
 use cranetwin_twin::{stepper, FeedMetrics, LiveFeed, RunError, Scenario, StepStatus};
 
-const W_RAD_S: f64 = 1.1;
-/// The sensor's period, s.
-const PERIOD_S: f64 = 0.05;
-
 /// The 2-SMC of Sec. 6.3.1 holding the 3-D gantry where it is (y = 0,
 /// l = 10 m, no sway) on the vessel: the sea is all that moves it, so the
 /// runs' differences are their seas', not a transfer's transient.
 fn scenario() -> Scenario {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/6.3.1-smc2-gantry-3d.json"
-    );
-    let mut s: Scenario = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    s.sea = SeaSpec::Still;
-    s.duration_s = 6.0;
+    let mut s = common::smc2_gantry_3d();
     s.initial = InitialState {
         q: vec![0.0, 10.0, 0.0, 0.0],
         q_dot: None,
@@ -35,28 +28,10 @@ fn scenario() -> Scenario {
     s
 }
 
-/// The sensor's sample `i` on its own clock (heave, roll, pitch, yaw), and
-/// when it arrives on the run's: late by a latency of 10 ms and a jitter of
-/// up to 30 ms, without rates. It has been sending for a second when the
-/// run starts (a transfer needs a feed that is not stale).
+/// The sensor of `common`, late by 10-40 ms. It has been sending for a
+/// second when the run starts (a transfer needs a feed that is not stale).
 fn sensor(i: usize) -> (f64, TrackSample) {
-    let t = -1.0 + i as f64 * PERIOD_S;
-    let late = 0.01 + 0.03 * (((i * 7919) % 13) as f64 / 13.0);
-    let w = W_RAD_S;
-    (
-        t + late,
-        TrackSample {
-            t,
-            pose: [
-                0.3 * (w * t).sin(),
-                0.02 * (w * t).cos(),
-                0.01 * (w * t).sin(),
-                0.0,
-            ],
-            rate: None,
-            acceleration: None,
-        },
-    )
+    common::sensor(i, -1.0, 0.01)
 }
 
 /// The sensor's sea as seen by a run `delay_s` behind it: sea time

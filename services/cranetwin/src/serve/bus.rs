@@ -66,16 +66,10 @@ pub struct Bus {
 }
 
 /// How the opening of the session ended: `Err` ends the service; `Ok`
-/// lists the twins attached before it that the bus then refused (they are
-/// faulted in memory; the service stores that).
-pub type Opened = tokio::sync::oneshot::Receiver<Result<Vec<Refused>, String>>;
-
-/// A twin the bus could not declare when its session opened, and why.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Refused {
-    pub twin_id: String,
-    pub reason: String,
-}
+/// lists the ids of the twins attached before it that the bus then
+/// refused (they are faulted in memory, with the reason; the service
+/// stores that).
+pub type Opened = tokio::sync::oneshot::Receiver<Result<Vec<String>, String>>;
 
 /// The session configuration: a file (`--zenoh-config`, `ZENOH_CONFIG`)
 /// or the embedded default (peer on `tcp/127.0.0.1:7447`, no scouting).
@@ -137,7 +131,7 @@ impl Bus {
     /// (a feed key stored by an older version) is faulted with the reason,
     /// as at start-up; it cannot be running (a Zenoh feed has sent nothing
     /// before the session opened).
-    fn opened(&self, session: Session) -> Vec<Refused> {
+    fn opened(&self, session: Session) -> Vec<String> {
         let mut waiting = lock(&self.waiting);
         let _ = self.session.set(session);
         let mut refused = Vec::new();
@@ -147,11 +141,8 @@ impl Bus {
                 eprintln!("cranetwin: twin {id}: {reason}");
                 let mut i = twin.lock();
                 i.state = cranetwin_api::rest::TwinState::Faulted;
-                i.fault_reason = Some(reason.clone());
-                refused.push(Refused {
-                    twin_id: id,
-                    reason,
-                });
+                i.fault_reason = Some(reason);
+                refused.push(id);
             }
         }
         refused

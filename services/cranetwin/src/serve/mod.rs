@@ -185,8 +185,8 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
                         // meanwhile is what the store keeps.
                         let st = state.clone();
                         tokio::spawn(async move {
-                            for r in refused {
-                                if let Some(twin) = st.registry.twin(&r.twin_id) {
+                            for id in refused {
+                                if let Some(twin) = st.registry.twin(&id) {
                                     store_twin_as_it_is(&st, &twin, "its refused feed").await;
                                 }
                             }

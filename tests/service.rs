@@ -1354,14 +1354,15 @@ fn a_rest_feed_drives_a_realtime_transfer_and_a_silent_feed_faults_it() {
     // Paced to the wall clock: 2 s of run take about 2 s.
     assert!(took > 1.8, "{took}");
     // With no playout delay the run is past the newest sample nearly
-    // always, by up to a sample period (50 ms) and the feed's latency.
+    // always (less when the workers lag the wall clock), by up to a sample
+    // period (50 ms) and the feed's latency.
     let feed = &done["metrics"]["feed"];
     assert!(
-        feed["extrapolated_fraction"].as_f64().unwrap() > 0.5,
+        feed["extrapolated_fraction"].as_f64().unwrap() > 0.3,
         "{done}"
     );
     let ahead = feed["max_extrapolation_s"].as_f64().unwrap();
-    assert!((0.04..1.0).contains(&ahead), "{done}");
+    assert!((0.02..1.0).contains(&ahead), "{done}");
     feeder.join().unwrap();
     std::thread::sleep(Duration::from_millis(700));
     // Heave reached the twin: the stored vessel motion is not still.

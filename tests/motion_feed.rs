@@ -575,17 +575,13 @@ fn tss1_feed_over_zenoh_matches_the_equivalent_synthetic_sea() {
     let (w_h, w_r) = (TAU / heave_t, TAU / roll_t);
 
     let sg = |window: u64| serde_json::json!({"kind": "savitzky_golay", "window": window});
-    let sg3 =
-        |window: u64| serde_json::json!({"kind": "savitzky_golay", "window": window, "order": 3});
     let sg15 = serde_json::json!({"heave": sg(15), "roll": sg(15), "pitch": sg(15), "yaw": sg(15)});
-    let sg25_cubic =
-        serde_json::json!({"heave": sg3(25), "roll": sg3(25), "pitch": sg3(25), "yaw": sg3(25)});
-    // (name, rate estimator, playout delay in s)
+    // (name, rate estimator, playout delay in s); without one, an MRU
+    // format takes the order-3 fit over 0.5 s.
     let estimators = [
         ("savitzky_golay_15", Some(sg15), 0.0),
-        ("parabola_default", None, 0.0),
-        ("savitzky_golay_25_cubic", Some(sg25_cubic.clone()), 0.0),
-        ("savitzky_golay_25_cubic_delay_200ms", Some(sg25_cubic), 0.2),
+        ("default", None, 0.0),
+        ("default_delay_200ms", None, 0.2),
     ];
     let mut live_twins = Vec::new();
     for (name, estimator, delay_s) in &estimators {
@@ -779,21 +775,26 @@ fn tss1_feed_over_zenoh_matches_the_equivalent_synthetic_sea() {
         wrong_worst > 1.0,
         "a 0.5 s phase error stays within the bound ({wrong_worst})"
     );
-    // Savitzky-Golay (window 15) is the configuration that must track;
-    // the parabola default is reported for comparison.
+    // Savitzky-Golay (window 15, order 2) tracks within the bound.
     assert!(
         worst_live[0].1 <= 1.0,
         "the live TSS1 run leaves the bound: {worst_live:?}"
     );
-    // The order-3 fit over 25 samples, 200 ms behind the feed (BENCHMARKS.md,
-    // "Live feeds with a playout delay"): measured at 0.11-0.13 of the
-    // bound, asserted within 0.5. Its run time 0 stands for the sender's
-    // time 200 ms before the transfer was planned (`epoch_unix_s`, which
-    // the synthetic sea is lined up with): a run that was not behind its
-    // feed by that much would be 200 ms off its sea, about 0.9 of the
-    // bound (twice the 100 ms sensitivity, over 2.25 of it).
+    // The default, an order-3 fit over 0.5 s, within half of it (measured
+    // 0.13-0.21 with a fit over 25 samples; BENCHMARKS.md, "Live feeds
+    // with a playout delay").
     assert!(
-        worst_live[3].1 <= 0.5,
+        worst_live[1].1 <= 0.5,
+        "the live TSS1 run on the default estimator leaves half the bound: {worst_live:?}"
+    );
+    // The same 200 ms behind the feed (measured 0.11-0.13 over 25
+    // samples). Its run time 0 stands for the sender's time 200 ms before
+    // the transfer was planned (`epoch_unix_s`, which the synthetic sea is
+    // lined up with): a run that was not behind its feed by that much
+    // would be 200 ms off its sea, about 0.9 of the bound (twice the
+    // 100 ms sensitivity, over 2.25 of it).
+    assert!(
+        worst_live[2].1 <= 0.5,
         "the delayed live TSS1 run leaves half the bound: {worst_live:?}"
     );
     // A run as late as its feed is past the newest sample at nearly every
@@ -802,7 +803,7 @@ fn tss1_feed_over_zenoh_matches_the_equivalent_synthetic_sea() {
     // feed on loopback, hardly ever (only when a sample comes over 180 ms
     // late).
     assert!(extrapolated[0] > 0.3, "{extrapolated:?}");
-    assert!(extrapolated[3] < 0.05, "{extrapolated:?}");
+    assert!(extrapolated[2] < 0.05, "{extrapolated:?}");
 }
 
 /// Every MRU format the emulator speaks reaches a twin over Zenoh: the

@@ -119,7 +119,8 @@ impl FeedFormat {
 /// How to read a live feed's sensor: its format and sign conventions,
 /// where it is mounted, and how to estimate what it does not measure.
 /// Everything is optional; the default is the JSON format v1 at the crane
-/// base with rates from the parabola through neighbouring samples.
+/// base with rates from the parabola through neighbouring samples (an MRU
+/// format's default estimator is below).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SensorOptions {
@@ -139,8 +140,11 @@ pub struct SensorOptions {
     /// Estimates rates and accelerations for samples without them: one
     /// estimator per channel, `{"heave": E, "roll": E, "pitch": E, "yaw":
     /// E}` with `E` `{"kind": "levant", "lipschitz": L}` or `{"kind":
-    /// "savitzky_golay", "window": W, "order": 2|3}` (docs/differentiator.md).
-    /// Default: the parabola through each sample and its neighbours.
+    /// "savitzky_golay", "window": W, "order": 2|3}` or `{"kind":
+    /// "savitzky_golay", "span_s": S, "order": 2|3}` (docs/differentiator.md).
+    /// Default: for an MRU format (quantised), the order-3 fit over the last
+    /// 0.5 s, heading unwrapped; for JSON, the parabola through each sample
+    /// and its neighbours.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(value_type = Option<Object>)]
     pub rate_estimator: Option<cranetwin_mru::differentiator::ChannelBankConfig>,

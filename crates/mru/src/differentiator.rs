@@ -107,6 +107,9 @@ pub enum ConfigError {
     /// A wrap period for an angle channel must be finite and > 0.
     #[error("unwrap period must be finite and > 0, got {0}")]
     UnwrapPeriod(f64),
+    /// A Savitzky-Golay span must be finite and > 0 s.
+    #[error("Savitzky-Golay span_s must be finite and > 0 s, got {0}")]
+    Span(f64),
 }
 
 /// One scalar signal in, `(value, rate, acceleration)` out, sample by sample.

@@ -1,5 +1,6 @@
 //! Causal Savitzky-Golay differentiation: a least-squares polynomial fit over
-//! the last `W` samples, evaluated at the newest one.
+//! the last `W` samples (or those of the last `span_s` seconds), evaluated
+//! at the newest one.
 //!
 //! Savitzky & Golay (1964) fit a polynomial of order `p` to a sliding window
 //! by least squares and read the value and derivatives off the fit; on an even
@@ -27,18 +28,30 @@ fn default_order() -> u8 {
     2
 }
 
+fn max_window() -> usize {
+    MAX_WINDOW
+}
+
 /// Configuration of a [`SavitzkyGolay`] estimator.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SavitzkyGolayConfig {
     /// `W`, samples in the fit, `order + 1 ..= MAX_WINDOW`. Longer: less noise,
     /// more bias on curved signals (the fit's error grows as `span^{p+1−d}`
-    /// for derivative `d`).
+    /// for derivative `d`). Default [`MAX_WINDOW`], for a fit bounded by
+    /// `span_s` instead.
+    #[serde(default = "max_window")]
     pub window: usize,
     /// Polynomial order, 2 (default) or 3. Order 3 removes the bias from
     /// `f'''` at the cost of more noise gain for the same window.
     #[serde(default = "default_order")]
     pub order: u8,
+    /// The fit takes only the samples at most this long before the newest
+    /// (and at most `window` of them), s: a window in time, which means
+    /// the same at any sample rate. At least `order + 1` samples are fitted
+    /// when the window holds them, however old.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub span_s: Option<f64>,
 }
 
 impl SavitzkyGolayConfig {
@@ -47,6 +60,16 @@ impl SavitzkyGolayConfig {
         Self {
             window,
             order: default_order(),
+            span_s: None,
+        }
+    }
+
+    /// A fit of `order` over the samples of the last `span_s` seconds.
+    pub fn over_span(span_s: f64, order: u8) -> Self {
+        Self {
+            window: MAX_WINDOW,
+            order,
+            span_s: Some(span_s),
         }
     }
 
@@ -62,6 +85,11 @@ impl SavitzkyGolayConfig {
                 min,
                 max: MAX_WINDOW,
             });
+        }
+        if let Some(span) = self.span_s {
+            if !(span.is_finite() && span > 0.0) {
+                return Err(ConfigError::Span(span));
+            }
         }
         Ok(())
     }
@@ -117,9 +145,23 @@ impl SavitzkyGolay {
         (self.t[k], self.f[k])
     }
 
+    /// Samples in the fit: the window's, less those older than `span_s`
+    /// before the newest (keeping `order + 1` when there are that many).
+    fn fitted(&self) -> usize {
+        let Some(span) = self.config.span_s else {
+            return self.len;
+        };
+        let t_new = self.sample(0).0;
+        let within = (1..self.len)
+            .take_while(|&i| t_new - self.sample(i).0 <= span)
+            .count()
+            + 1;
+        within.max((usize::from(self.config.order) + 1).min(self.len))
+    }
+
     /// Fits the window and evaluates at the newest sample.
     fn fit(&self) -> Estimate {
-        let n = self.len;
+        let n = self.fitted();
         let (t_new, f_new) = self.sample(0);
         if n == 1 {
             return Estimate {

@@ -18,7 +18,12 @@ fn levant(l: f64) -> Levant {
 }
 
 fn sg(window: usize, order: u8) -> SavitzkyGolay {
-    SavitzkyGolay::new(SavitzkyGolayConfig { window, order }).unwrap()
+    SavitzkyGolay::new(SavitzkyGolayConfig {
+        window,
+        order,
+        span_s: None,
+    })
+    .unwrap()
 }
 
 /// `(f, f', f'')` of `a + b t + c t² + d t³`.
@@ -201,6 +206,54 @@ fn savitzky_golay_warm_up_fits_what_it_has() {
     let exact = poly(1.25, c);
     assert!((e.rate - exact[1]).abs() < 1e-9 && (e.acceleration - exact[2]).abs() < 1e-7);
     assert_eq!(d.len(), 3);
+}
+
+#[test]
+fn a_savitzky_golay_span_fits_the_samples_of_that_time_at_any_rate() {
+    // 0.49 s at 50 Hz is 25 samples: the same fit as a window of 25, to the
+    // bit, on a noisy sine.
+    let mut rng = SmallRng::seed_from_u64(7);
+    let mut by_span = SavitzkyGolay::new(SavitzkyGolayConfig::over_span(0.49, 3)).unwrap();
+    let mut by_window = sg(25, 3);
+    for k in 0..300 {
+        let t = 1000.0 + k as f64 * 0.02;
+        let f = 0.3 * (1.05 * t).sin() + 0.01 * gauss(&mut rng);
+        let (a, b) = (
+            by_span.update(t, f).unwrap(),
+            by_window.update(t, f).unwrap(),
+        );
+        assert_eq!(a, b, "sample {k}");
+    }
+    // At 100 Hz the same span holds 50 samples: exact on a cubic.
+    let c = [0.2, -0.4, 0.3, -0.05];
+    let mut d = SavitzkyGolay::new(SavitzkyGolayConfig::over_span(0.49, 3)).unwrap();
+    let mut e = Estimate::default();
+    for k in 0..200 {
+        let t = k as f64 * 0.01;
+        e = d.update(t, poly(t, c)[0]).unwrap();
+    }
+    let exact = poly(1.99, c);
+    assert!((e.rate - exact[1]).abs() < 1e-9, "{e:?} {exact:?}");
+    assert!((e.acceleration - exact[2]).abs() < 1e-7, "{e:?} {exact:?}");
+    // Samples further apart than the span: the order's minimum is fitted.
+    let mut sparse = SavitzkyGolay::new(SavitzkyGolayConfig::over_span(0.1, 2)).unwrap();
+    for k in 0..5 {
+        let t = k as f64;
+        e = sparse.update(t, poly(t, [1.0, 2.0, 0.5, 0.0])[0]).unwrap();
+    }
+    assert!((e.acceleration - 1.0).abs() < 1e-9, "{e:?}");
+    for span in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(matches!(
+            SavitzkyGolay::new(SavitzkyGolayConfig::over_span(span, 3)),
+            Err(ConfigError::Span(_))
+        ));
+    }
+    let parsed: EstimatorConfig =
+        serde_json::from_str(r#"{"kind": "savitzky_golay", "span_s": 0.5, "order": 3}"#).unwrap();
+    assert_eq!(
+        parsed,
+        EstimatorConfig::SavitzkyGolay(SavitzkyGolayConfig::over_span(0.5, 3))
+    );
 }
 
 // --- convergence, noise, uneven sampling --------------------------------------
@@ -423,7 +476,14 @@ fn invalid_configurations_are_refused() {
     let mut cfg = LevantConfig::new(1.0);
     cfg.lambda = [1.1, 0.0, 2.0];
     assert!(matches!(Levant::new(cfg), Err(ConfigError::Lambda(_))));
-    let bad = |window, order| SavitzkyGolay::new(SavitzkyGolayConfig { window, order }).err();
+    let bad = |window, order| {
+        SavitzkyGolay::new(SavitzkyGolayConfig {
+            window,
+            order,
+            span_s: None,
+        })
+        .err()
+    };
     assert_eq!(
         bad(MAX_WINDOW + 1, 2),
         Some(ConfigError::Window {
@@ -469,7 +529,8 @@ fn configurations_parse_and_refuse_unknown_fields() {
         c,
         EstimatorConfig::SavitzkyGolay(SavitzkyGolayConfig {
             window: 31,
-            order: 3
+            order: 3,
+            span_s: None,
         })
     );
     for bad in [

@@ -29,6 +29,31 @@ pub struct SensorPipeline {
     decoded: Vec<Decoded>,
 }
 
+/// The span of the default estimator of MRU formats, s: the order-3 fit over
+/// 25 samples of TSS1 at 50 Hz (0.48 s) followed the sea best of those
+/// measured (BENCHMARKS.md, "Live feeds with a playout delay").
+pub const DEFAULT_MRU_SPAN_S: f64 = 0.5;
+
+/// The estimator of an MRU format's samples without rates when the twin
+/// names none: MRU outputs are quantised (TSS1 heave in 1 cm, angles in
+/// 0.01°), which the parabola through three neighbouring samples turns into
+/// rates off by tenths of m/s; an order-3 Savitzky-Golay fit over
+/// [`DEFAULT_MRU_SPAN_S`] (so the same at any sample rate), heading
+/// unwrapped.
+fn default_mru_estimator() -> ChannelBank<Estimator> {
+    use cranetwin_mru::differentiator::{ChannelBankConfig, EstimatorConfig, SavitzkyGolayConfig};
+    let sg = EstimatorConfig::SavitzkyGolay(SavitzkyGolayConfig::over_span(DEFAULT_MRU_SPAN_S, 3));
+    ChannelBankConfig {
+        heave: sg.clone(),
+        roll: sg.clone(),
+        pitch: sg.clone(),
+        yaw: sg,
+        yaw_unwrap_period: Some(std::f64::consts::TAU),
+    }
+    .build()
+    .expect("the default MRU estimator is valid")
+}
+
 impl SensorPipeline {
     /// The pipeline of a motion source (the default one for sources that
     /// are not live feeds). The error names the field.
@@ -55,12 +80,15 @@ impl SensorPipeline {
             )),
             None => None,
         };
-        let bank = match &options.rate_estimator {
-            Some(c) => Some(
+        let bank = match (&options.rate_estimator, &decoder) {
+            (Some(c), _) => Some(
                 c.build()
                     .map_err(|e| (field("rate_estimator"), e.to_string()))?,
             ),
-            None => None,
+            (None, Some(_)) => Some(default_mru_estimator()),
+            // cranetwin's JSON carries what its sender computed, unquantised:
+            // the track's parabola through neighbouring samples.
+            (None, None) => None,
         };
         let lever = LeverArm::new(options.lever_arm_m.unwrap_or([0.0; 3]));
         lever.validate().map_err(|m| (field("lever_arm_m"), m))?;
@@ -296,6 +324,49 @@ mod tests {
                 pose[0]
             );
         }
+    }
+
+    /// Without a `rate_estimator`, an MRU format's samples get rates and
+    /// accelerations from the default fit; JSON samples go to the track
+    /// as they came.
+    #[test]
+    fn mru_formats_default_to_the_span_fit_and_json_to_the_track() {
+        let tss1: SensorOptions =
+            serde_json::from_value(serde_json::json!({"format": "tss1"})).unwrap();
+        let mut p = SensorPipeline::new(&tss1).unwrap();
+        let mut last = None;
+        for k in 0..100 {
+            let t = k as f64 * 0.02;
+            let line = cranetwin_mru::encode(
+                cranetwin_mru::Format::Tss1,
+                &Reading {
+                    heave_m: Some(0.1 * t),
+                    roll_rad: Some(0.0),
+                    pitch_rad: Some(0.0),
+                    ..Default::default()
+                },
+                &Default::default(),
+            );
+            let mut out = Vec::new();
+            p.decode(&line, 1000.0 + t, None, &mut out);
+            last = Some(p.condition(out[0].unwrap()));
+        }
+        // A heave rising at 0.1 m/s in 1 cm steps, a step every 5 samples:
+        // the parabola through three of them says 0 or 0.25-0.5 m/s, the
+        // fit over 0.5 s within a few cm/s.
+        let rate = last.unwrap().rates.expect("estimated rates").heave_m_s;
+        assert!((rate - 0.1).abs() < 0.03, "{rate}");
+        assert!(last.unwrap().accelerations.is_some());
+        let mut json = SensorPipeline::new(&SensorOptions::default()).unwrap();
+        let mut out = Vec::new();
+        json.decode(
+            br#"{"version": 1, "time_s": 1000.0, "heave_m": 0.1, "roll_rad": 0.0, "pitch_rad": 0.0}"#,
+            1000.0,
+            None,
+            &mut out,
+        );
+        let s = json.condition(out[0].unwrap());
+        assert!(s.rates.is_none() && s.accelerations.is_none());
     }
 
     #[test]

@@ -1368,6 +1368,12 @@ fn a_rest_feed_drives_a_realtime_transfer_and_a_silent_feed_faults_it() {
     // Heave reached the twin: the stored vessel motion is not still.
     let twin = svc.get(&format!("/api/v1/twins/{twin_id}")).json();
     assert!(twin["feed"]["accepted"].as_u64().unwrap() > 40, "{twin}");
+    // What a playout delay must cover: samples 50 ms apart (and the
+    // feeder's request time), each stamped just before it was sent.
+    let interval = twin["feed"]["recent_max_interval_s"].as_f64().unwrap();
+    assert!((0.05..0.5).contains(&interval), "{twin}");
+    let latency = twin["feed"]["recent_max_latency_s"].as_f64().unwrap();
+    assert!((0.0..0.3).contains(&latency), "{twin}");
     replays_of_the_recorded_feed(&svc, &run);
     // The feed has gone silent: a new transfer is refused as stale, and a
     // run whose feed stops faults.
@@ -1471,6 +1477,16 @@ fn a_rest_feed_drives_a_realtime_transfer_and_a_silent_feed_faults_it() {
         (faulted_at - due).abs() < 0.05,
         "faulted at run time {faulted_at} s, due at {due} s: {done}"
     );
+    // A sample that comes 0.4 s after its time is the feed's latency (and
+    // newer than the last one, sent over 0.5 s ago).
+    std::thread::sleep(Duration::from_millis(500));
+    svc.post(
+        &format!("/api/v1/twins/{twin_id}/feed"),
+        &json!({"samples": [sample(now_s() - 0.4, 0.0)]}),
+    );
+    let twin = svc.get(&format!("/api/v1/twins/{twin_id}")).json();
+    let latency = twin["feed"]["recent_max_latency_s"].as_f64().unwrap();
+    assert!((0.4..1.0).contains(&latency), "{twin}");
 }
 
 /// The feed `run` received, replayed as fast as possible on another twin:

@@ -395,6 +395,16 @@ pub struct FeedCounters {
     pub rejected: BTreeMap<String, u64>,
     /// Sender time of the newest accepted sample, s since the Unix epoch.
     pub newest_time_s: Option<f64>,
+    /// Over the last 64 accepted samples: the longest a sample took from
+    /// its time to its arrival on the service's clock, s (0 for samples
+    /// stamped on arrival)...
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recent_max_latency_s: Option<f64>,
+    /// ...and the longest interval between two samples' times, s. A run
+    /// whose `playout_delay_s` exceeds their sum (with a margin for
+    /// jitter) moves between samples that have arrived.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recent_max_interval_s: Option<f64>,
 }
 
 /// A twin as the service reports it.

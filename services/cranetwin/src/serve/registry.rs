@@ -51,6 +51,8 @@ pub struct TwinInner {
     /// Newest accepted sender time, s (order and duplicate checks).
     pub feed_newest_s: Option<f64>,
     pub recent: VecDeque<MotionSample>,
+    /// How long each of `recent` took from its time to its arrival, s.
+    pub recent_latency_s: VecDeque<f64>,
     /// Decoding, estimation and lever arm of the twin's feed.
     pub sensor: SensorPipeline,
     /// Scratch for decoded messages (kept to avoid an allocation each).
@@ -120,6 +122,7 @@ impl TwinEntry {
                 feed: FeedCounters::default(),
                 feed_newest_s: None,
                 recent: VecDeque::with_capacity(RECENT_SAMPLES),
+                recent_latency_s: VecDeque::with_capacity(RECENT_SAMPLES),
                 sensor,
                 decoded: Vec::new(),
                 deleting: false,
@@ -166,7 +169,16 @@ impl TwinEntry {
             fault_reason: i.fault_reason.clone(),
             current_run: i.current_run.as_ref().map(|r| r.id.clone()),
             keys: keys(&self.vessel, &self.id, &i.spec.motion),
-            feed: i.feed.clone(),
+            feed: FeedCounters {
+                recent_max_latency_s: i.recent_latency_s.iter().copied().reduce(f64::max),
+                recent_max_interval_s: i
+                    .recent
+                    .iter()
+                    .zip(i.recent.iter().skip(1))
+                    .map(|(a, b)| b.time_s - a.time_s)
+                    .reduce(f64::max),
+                ..i.feed.clone()
+            },
             latest: self.latest(),
             schematic_m: i
                 .spec
@@ -225,7 +237,8 @@ fn accept(
     // timestamp) by more than the feed's timeout is refused before it
     // becomes the newest: ahead by less, it can delay the staleness fault
     // by at most one timeout.
-    let ahead_limit_s = super::bus::unix_now_s() + feed_timeout_s(&i.spec.motion);
+    let now_s = super::bus::unix_now_s();
+    let ahead_limit_s = now_s + feed_timeout_s(&i.spec.motion);
     let checked = sample.and_then(|s| match i.feed_newest_s {
         _ if s.time_s > ahead_limit_s => Err(RejectReason::Future),
         Some(newest) if s.time_s < newest => Err(RejectReason::OutOfOrder),
@@ -243,8 +256,10 @@ fn accept(
             i.feed.newest_time_s = Some(s.time_s);
             if i.recent.len() == RECENT_SAMPLES {
                 i.recent.pop_front();
+                i.recent_latency_s.pop_front();
             }
             i.recent.push_back(s);
+            i.recent_latency_s.push_back(now_s - s.time_s);
             if let Some(run) = &i.current_run {
                 run.inbox_push(s);
                 run.invalid_since_usable.store(0, Ordering::Relaxed);

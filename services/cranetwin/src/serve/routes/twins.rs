@@ -322,6 +322,7 @@ async fn change(
             i.sensor = sensor;
             i.feed_newest_s = None;
             i.recent.clear();
+            i.recent_latency_s.clear();
         }
         i.spec = spec;
         i.current_q = q;

@@ -397,7 +397,7 @@ pub struct FeedCounters {
     pub newest_time_s: Option<f64>,
     /// Over the last 64 accepted samples: the longest a sample took from
     /// its time to its arrival on the service's clock, s (0 for samples
-    /// stamped on arrival)...
+    /// stamped on arrival; below 0 when the sender's clock runs ahead)...
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub recent_max_latency_s: Option<f64>,
     /// ...and the longest interval between two samples' times, s. A run

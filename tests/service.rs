@@ -1214,7 +1214,25 @@ fn one_client_address_cannot_hold_every_connection() {
         std::thread::sleep(Duration::from_millis(50));
     }
     drop(held);
-    let refused = svc.metric("cranetwin_http_connections_refused_total");
+    // The server sees the dropped connections close a moment later: until
+    // then this address may still be at its cap.
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let metrics = loop {
+        let r = svc.get("/metrics");
+        if r.status == 200 {
+            break r.text;
+        }
+        assert_eq!(r.status, 429, "{}", r.text);
+        assert!(Instant::now() < deadline, "still refused: {}", r.text);
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let refused: f64 = metrics
+        .lines()
+        .find_map(|l| l.strip_prefix("cranetwin_http_connections_refused_total "))
+        .expect("the refusals metric")
+        .trim()
+        .parse()
+        .unwrap();
     assert!(refused >= 21.0, "refused {refused}");
 }
 

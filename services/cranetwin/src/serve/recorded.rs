@@ -19,7 +19,15 @@ fn live_keep_s(timeout_s: f64) -> f64 {
 
 /// The empty live feed of a run on a source with this timing.
 pub fn live_feed(timing: FeedTiming) -> LiveFeed {
-    LiveFeed::live(live_keep_s(timing.timeout_s), timing.timeout_s).delayed(timing.playout_delay_s)
+    feed(timing, Vec::new())
+}
+
+/// The feed of a run on a source with this timing that pushes `inputs`
+/// before their steps (none: a live run's): a replay keeps, times out and
+/// lags as the recorded run did.
+fn feed(timing: FeedTiming, inputs: Vec<FeedInput>) -> LiveFeed {
+    LiveFeed::replay(live_keep_s(timing.timeout_s), timing.timeout_s, inputs)
+        .delayed(timing.playout_delay_s)
 }
 
 /// The store's layout of inputs (`cranetwin_store::feed_inputs`).
@@ -70,22 +78,19 @@ pub async fn recorded_feed(store: &Store, run_id: &str) -> Result<LiveFeed, ApiE
         .get("twin")
         .and_then(|t| t.get("motion"))
         .and_then(|m| serde_json::from_value(m.clone()).ok());
-    let timing = match motion.as_ref().map(|m| (m, m.feed_timing())) {
-        Some((_, Some(timing))) => timing,
-        Some((MotionSource::Recorded { .. }, _)) => {
-            // A replay of a replay replays the original.
-            return Err(ApiError::invalid(
-                field,
-                format!("run '{run_id}' is itself a replay; name the run it replayed"),
-            ));
-        }
-        _ => {
-            return Err(ApiError::invalid(
-                field,
-                format!("run '{run_id}' did not run on a live feed"),
-            ))
-        }
-    };
+    if let Some(MotionSource::Recorded { .. }) = motion {
+        // A replay of a replay replays the original.
+        return Err(ApiError::invalid(
+            field,
+            format!("run '{run_id}' is itself a replay; name the run it replayed"),
+        ));
+    }
+    let timing = motion
+        .as_ref()
+        .and_then(MotionSource::feed_timing)
+        .ok_or_else(|| {
+            ApiError::invalid(field, format!("run '{run_id}' did not run on a live feed"))
+        })?;
     let inputs = decode(&store.feed_inputs(run_id).await?);
     if inputs.is_empty() {
         return Err(ApiError::invalid(
@@ -93,10 +98,7 @@ pub async fn recorded_feed(store: &Store, run_id: &str) -> Result<LiveFeed, ApiE
             format!("run '{run_id}' recorded no feed input"),
         ));
     }
-    Ok(
-        LiveFeed::replay(live_keep_s(timing.timeout_s), timing.timeout_s, inputs)
-            .delayed(timing.playout_delay_s),
-    )
+    Ok(feed(timing, inputs))
 }
 
 #[cfg(test)]

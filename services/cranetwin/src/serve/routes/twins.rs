@@ -544,7 +544,11 @@ fn launch(
     let planned_at = std::time::Instant::now();
     // The sender-clock time run time 0 stands for: a run on a delayed
     // feed is that far behind it.
-    let mut epoch_s = planned_unix_s;
+    let epoch_s = planned_unix_s
+        - i.spec
+            .motion
+            .feed_timing()
+            .map_or(0.0, |t| t.playout_delay_s);
     let live = match (&i.spec.motion, i.spec.motion.feed_timing()) {
         (_, Some(timing)) => {
             let timeout_s = timing.timeout_s;
@@ -558,7 +562,6 @@ fn launch(
                 }
                 None => return Err(ApiError::Conflict("the twin's motion feed has sent no sample yet".into())),
             }
-            epoch_s -= timing.playout_delay_s;
             Some(recorded::live_feed(timing))
         }
         (MotionSource::Recorded { run_id }, _) => {

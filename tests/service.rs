@@ -1543,14 +1543,48 @@ fn replays_of_the_recorded_feed(svc: &Service, run: &str) {
     assert_eq!(a.lines().count(), b.lines().count());
     assert!(a != b, "another controller gave the same trajectory");
 
-    // A run without a live feed cannot be replayed: the field is named.
-    let replayed = create_twin(
-        svc,
-        &gantry_twin(json!({"kind": "recorded", "run_id": replay})),
-    );
-    let r = svc.post(&format!("/api/v1/twins/{replayed}/transfers"), &request);
-    assert_eq!(r.status, 422, "{}", r.text);
-    assert!(r.text.contains("motion.run_id"), "{}", r.text);
+    // A replay, or no run, cannot be a recorded source: create and PATCH
+    // name the field and change nothing.
+    let twins_before = svc.get("/api/v1/twins?limit=500").json()["items"]
+        .as_array()
+        .unwrap()
+        .len();
+    for (run_id, reason) in [
+        (replay.as_str(), "is itself a replay"),
+        ("no-such-run", "no run"),
+    ] {
+        let r = svc.post(
+            "/api/v1/twins",
+            &gantry_twin(json!({"kind": "recorded", "run_id": run_id})),
+        );
+        assert_eq!(r.status, 422, "{}", r.text);
+        assert!(
+            r.text.contains("motion.run_id") && r.text.contains(reason),
+            "{}",
+            r.text
+        );
+        let before = svc.get(&format!("/api/v1/twins/{other}")).json();
+        let r = svc.send(
+            "PATCH",
+            &format!("/api/v1/twins/{other}"),
+            &json!({"motion": {"kind": "recorded", "run_id": run_id}}).to_string(),
+        );
+        assert_eq!(r.status, 422, "{}", r.text);
+        assert!(
+            r.text.contains("motion.run_id") && r.text.contains(reason),
+            "{}",
+            r.text
+        );
+        assert_eq!(
+            svc.get(&format!("/api/v1/twins/{other}")).json()["motion"],
+            before["motion"]
+        );
+    }
+    let twins_after = svc.get("/api/v1/twins?limit=500").json()["items"]
+        .as_array()
+        .unwrap()
+        .len();
+    assert_eq!(twins_after, twins_before);
 
     // A run that a twin replays is kept; one that none replays is deleted,
     // and the others keep their samples.
@@ -2004,6 +2038,13 @@ fn trajectories_come_as_json_and_csv_with_windows_channels_and_decimation() {
     let runs = svc.get(&format!("/api/v1/twins/{twin}/runs")).json();
     assert_eq!(runs["total"], 1);
     assert_eq!(runs["items"][0]["id"], run);
+    // A run on a still vessel has no feed to replay.
+    let r = svc.post(
+        "/api/v1/twins",
+        &gantry_twin(json!({"kind": "recorded", "run_id": run})),
+    );
+    assert_eq!(r.status, 422, "{}", r.text);
+    assert!(r.text.contains("did not run on a live feed"), "{}", r.text);
 }
 
 #[test]

@@ -78,7 +78,11 @@ pub enum MotionSource {
     /// sample is taken before the same physics step as in that run, so the
     /// vessel moves exactly as it did then, under this twin's controller
     /// (the same sea against another controller). The run must have run on
-    /// a `zenoh` or `rest` source; its timeout applies.
+    /// a `zenoh` or `rest` source and taken a sample; its timeout applies.
+    /// A create or PATCH that names a run which does not exist, is itself
+    /// a replay or has no feed to replay is refused (422,
+    /// `motion.run_id`), and the run cannot be deleted while a twin
+    /// replays it.
     Recorded { run_id: String },
 }
 

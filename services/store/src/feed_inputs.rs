@@ -62,6 +62,19 @@ pub(crate) async fn append_inputs(
 }
 
 impl Store {
+    /// How many inputs a run took (0 for a run without a live feed),
+    /// without reading them. `NotFound` for an unknown run.
+    pub async fn feed_input_count(&self, run_id: &str) -> Result<u64, StoreError> {
+        self.get_run(run_id).await?;
+        let n: i64 = sqlx::query_scalar(
+            "SELECT COALESCE(SUM(input_count), 0) FROM feed_input_chunks WHERE run_id = ?",
+        )
+        .bind(run_id)
+        .fetch_one(self.pool())
+        .await?;
+        Ok(n.max(0) as u64)
+    }
+
     /// Every input of a run in the order it took them, flat
     /// ([`FEED_INPUT_WIDTH`] values each); empty for a run without a live
     /// feed. `NotFound` for an unknown run.

@@ -820,6 +820,12 @@ mod tests {
             .all(|(a, b)| a.to_bits() == b.to_bits()));
         assert_eq!(w.stats().appends_rejected, 2, "{:?}", w.last_error());
         assert!(store.feed_inputs("r2").await.is_err());
+        assert_eq!(store.feed_input_count("r").await.unwrap(), 3);
+        w.run_started(new_run("quiet", None, 3, RunStatus::Running))
+            .unwrap();
+        w.flush().await.unwrap();
+        assert_eq!(store.feed_input_count("quiet").await.unwrap(), 0);
+        assert!(store.feed_input_count("r2").await.is_err());
     }
 
     #[tokio::test]

@@ -51,6 +51,12 @@ pub struct AppState {
     pub fetch_budget: Arc<tokio::sync::Semaphore>,
     /// What the HTTP listener counts.
     pub listener: Arc<http::ListenerStats>,
+    /// Taken by `DELETE /runs/{id}` from its look for twins that replay the
+    /// run to the deletion, and by a create or PATCH that gives a twin a
+    /// `recorded` source from its check of the run until the twin holds
+    /// the source (`recorded::hold_replayable`): a run is never deleted
+    /// under a twin that has just started to replay it.
+    pub recorded_motion: tokio::sync::Mutex<()>,
 }
 
 /// How long start-up waits for the Zenoh session before serving without
@@ -145,6 +151,7 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
         stopping: AtomicBool::new(false),
         shutdown: tokio::sync::watch::channel(false).0,
         fetch_budget: Arc::new(tokio::sync::Semaphore::new(fetch_budget)),
+        recorded_motion: tokio::sync::Mutex::new(()),
         listener: Arc::default(),
     });
     let lifecycle = tokio::spawn(lifecycle(state.clone(), ended_rx));

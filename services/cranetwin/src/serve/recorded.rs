@@ -65,13 +65,24 @@ pub fn decode(values: &[f64]) -> Vec<FeedInput> {
 /// The feed of a stored run, ready to replay: its inputs and the timeout
 /// of the live source it ran on (from the run's configuration snapshot).
 pub async fn recorded_feed(store: &Store, run_id: &str) -> Result<LiveFeed, ApiError> {
+    let timing = replayable(store, run_id).await?;
+    let inputs = decode(&store.feed_inputs(run_id).await?);
+    Ok(feed(timing, inputs))
+}
+
+/// Whether run `run_id` can be a `recorded` motion source, and the timing
+/// of the live source it ran on: it exists, ran on a `zenoh` or `rest`
+/// feed (not on a replay: a replay of a replay replays the original) and
+/// took at least one sample. Each refusal names `motion.run_id`.
+async fn replayable(store: &Store, run_id: &str) -> Result<FeedTiming, ApiError> {
     let field = "motion.run_id";
-    let run = store.get_run(run_id).await.map_err(|e| match e {
+    let no_run = |e| match e {
         cranetwin_store::StoreError::NotFound { .. } => {
             ApiError::invalid(field, format!("no run '{run_id}'"))
         }
         e => e.into(),
-    })?;
+    };
+    let run = store.get_run(run_id).await.map_err(no_run)?;
     let config: serde_json::Value = serde_json::from_str(&run.config_json)
         .map_err(|e| ApiError::Internal(format!("run '{run_id}': config snapshot: {e}")))?;
     let motion: Option<MotionSource> = config
@@ -79,7 +90,6 @@ pub async fn recorded_feed(store: &Store, run_id: &str) -> Result<LiveFeed, ApiE
         .and_then(|t| t.get("motion"))
         .and_then(|m| serde_json::from_value(m.clone()).ok());
     if let Some(MotionSource::Recorded { .. }) = motion {
-        // A replay of a replay replays the original.
         return Err(ApiError::invalid(
             field,
             format!("run '{run_id}' is itself a replay; name the run it replayed"),
@@ -91,14 +101,32 @@ pub async fn recorded_feed(store: &Store, run_id: &str) -> Result<LiveFeed, ApiE
         .ok_or_else(|| {
             ApiError::invalid(field, format!("run '{run_id}' did not run on a live feed"))
         })?;
-    let inputs = decode(&store.feed_inputs(run_id).await?);
-    if inputs.is_empty() {
+    if store.feed_input_count(run_id).await.map_err(no_run)? == 0 {
         return Err(ApiError::invalid(
             field,
             format!("run '{run_id}' recorded no feed input"),
         ));
     }
-    Ok(feed(timing, inputs))
+    Ok(timing)
+}
+
+/// Holds the service's recorded-motion turn for a twin about to take
+/// `motion` as its new source: when it names a run, that run is checked
+/// ([`replayable`]) and cannot be deleted until the guard goes, which the
+/// caller keeps until the twin holds the source in memory (where
+/// `DELETE /runs/{id}` looks for it, in the same turn). `None` for other
+/// sources: they take no turn.
+pub async fn hold_replayable<'a>(
+    turn: &'a tokio::sync::Mutex<()>,
+    store: &Store,
+    motion: &MotionSource,
+) -> Result<Option<tokio::sync::MutexGuard<'a, ()>>, ApiError> {
+    let MotionSource::Recorded { run_id } = motion else {
+        return Ok(None);
+    };
+    let guard = turn.lock().await;
+    replayable(store, run_id).await?;
+    Ok(Some(guard))
 }
 
 #[cfg(test)]

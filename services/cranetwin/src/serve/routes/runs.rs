@@ -280,8 +280,10 @@ pub async fn delete(
         )));
     }
     // A twin whose motion replays this run would have nothing to replay.
-    // (A PATCH that names it while the store deletes gets its transfers
-    // refused as `motion.run_id: no run`.)
+    // A create or PATCH that names the run holds the same turn from its
+    // check of the run until the twin holds the source, so the look below
+    // sees it, or it sees no run.
+    let _turn = state.recorded_motion.lock().await;
     let replayed_by = state.registry.twins().into_iter().find(
         |t| matches!(&t.lock().spec.motion, MotionSource::Recorded { run_id } if *run_id == id),
     );

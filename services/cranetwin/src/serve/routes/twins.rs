@@ -64,9 +64,13 @@ pub async fn create(
         })?;
     // Runs to its end even if the client goes away meanwhile: a twin the
     // store keeps is hosted (or, if the bus refuses it, not stored).
-    tokio::spawn(async move { insert(&state, slot, spec).await })
-        .await
-        .map_err(|e| ApiError::Internal(format!("the creation of the twin failed: {e}")))?
+    tokio::spawn(async move {
+        let _turn =
+            recorded::hold_replayable(&state.recorded_motion, &state.store, &spec.motion).await?;
+        insert(&state, slot, spec).await
+    })
+    .await
+    .map_err(|e| ApiError::Internal(format!("the creation of the twin failed: {e}")))?
 }
 
 /// Stores the twin, subscribes its source and hosts it in its slot.
@@ -264,6 +268,14 @@ async fn change(
         }
         other => other,
     })?;
+    // A run named as the new source is checked now, and kept from
+    // deletion until the twin holds it (the end of this function).
+    let motion_changed = u.motion.is_some();
+    let _turn = if motion_changed {
+        recorded::hold_replayable(&state.recorded_motion, &state.store, &spec.motion).await?
+    } else {
+        None
+    };
     let old_motion = twin.lock().spec.motion.clone();
     let new_sensor = if spec.motion != old_motion {
         // A new source: a new stream to decode and estimate on.
@@ -277,7 +289,6 @@ async fn change(
     // A new motion source is subscribed before anything changes: a key
     // the bus refuses leaves the twin, its document and the store as they
     // were (validation has already refused malformed keys).
-    let motion_changed = u.motion.is_some();
     if motion_changed {
         state
             .bus

@@ -2471,8 +2471,25 @@ fn a_raw_mru_feed_over_rest_is_decoded_and_checked() {
     assert_eq!(r.json()["accepted"], 1, "{}", r.text);
     let doc = svc.get(&format!("/api/v1/twins/{twin}")).json();
     assert_eq!(doc["feed"]["degraded"], 1, "{doc}");
+    // The document says how samples without rates are completed: the
+    // format's default, which the twin did not name; a JSON twin has none.
+    let fit = json!({"kind": "savitzky_golay", "window": 256, "order": 3, "span_s": 0.5});
+    assert_eq!(
+        doc["feed"]["rate_estimator"],
+        json!({"heave": fit, "roll": fit, "pitch": fit, "yaw": fit, "yaw_unwrap_period": std::f64::consts::TAU}),
+        "{doc}"
+    );
+    assert!(
+        doc["motion"]["sensor"].get("rate_estimator").is_none(),
+        "{doc}"
+    );
     // The JSON endpoint is for JSON twins, the raw one for MRU twins.
     let json_twin = create_twin(&svc, &gantry_twin(json!({"kind": "rest"})));
+    let json_doc = svc.get(&format!("/api/v1/twins/{json_twin}")).json();
+    assert!(
+        json_doc["feed"].get("rate_estimator").is_none(),
+        "{json_doc}"
+    );
     let r = svc.send_bytes(
         "POST",
         &format!("/api/v1/twins/{json_twin}/feed/raw"),

@@ -409,6 +409,15 @@ pub struct FeedCounters {
     /// jitter) moves between samples that have arrived.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub recent_max_interval_s: Option<f64>,
+    /// The estimator that gives rates and accelerations to the feed's
+    /// samples that carry none, in the form of `motion.sensor.rate_estimator`:
+    /// the twin's own, or its format's default (an MRU format's order-3 fit
+    /// over 0.5 s). Absent when samples without rates go to the track as
+    /// they came (cranetwin's JSON, no estimator named) and for sources
+    /// that are not live.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<Object>)]
+    pub rate_estimator: Option<cranetwin_mru::differentiator::ChannelBankConfig>,
 }
 
 /// A twin as the service reports it.

@@ -177,6 +177,7 @@ impl TwinEntry {
                     .zip(i.recent.iter().skip(1))
                     .map(|(a, b)| b.time_s - a.time_s)
                     .reduce(f64::max),
+                rate_estimator: i.sensor.rate_estimator().cloned(),
                 ..i.feed.clone()
             },
             latest: self.latest(),

@@ -13,7 +13,9 @@
 
 use cranetwin_api::feed::{MotionAccelerations, MotionRates, MotionSample, RejectReason};
 use cranetwin_api::rest::{MotionSource, SensorOptions};
-use cranetwin_mru::differentiator::{ChannelBank, Estimator};
+use cranetwin_mru::differentiator::{
+    ChannelBank, ChannelBankConfig, Estimator, EstimatorConfig, SavitzkyGolayConfig,
+};
 use cranetwin_mru::{Decoded, Decoder, Reading};
 use cranetwin_twin::lever_arm::LeverArm;
 
@@ -22,6 +24,8 @@ use cranetwin_twin::lever_arm::LeverArm;
 pub struct SensorPipeline {
     decoder: Option<Decoder>,
     bank: Option<ChannelBank<Estimator>>,
+    /// What `bank` was built from (the twin's document shows it).
+    estimator: Option<ChannelBankConfig>,
     lever: LeverArm,
     /// The estimators' time origin (sender time of the first sample they
     /// took), so that they work on seconds since then, not on 1.7e9 s.
@@ -40,8 +44,7 @@ pub const DEFAULT_MRU_SPAN_S: f64 = 0.5;
 /// rates off by tenths of m/s; an order-3 Savitzky-Golay fit over
 /// [`DEFAULT_MRU_SPAN_S`] (so the same at any sample rate), heading
 /// unwrapped.
-fn default_mru_estimator() -> ChannelBank<Estimator> {
-    use cranetwin_mru::differentiator::{ChannelBankConfig, EstimatorConfig, SavitzkyGolayConfig};
+fn default_mru_estimator() -> ChannelBankConfig {
     let sg = EstimatorConfig::SavitzkyGolay(SavitzkyGolayConfig::over_span(DEFAULT_MRU_SPAN_S, 3));
     ChannelBankConfig {
         heave: sg.clone(),
@@ -50,8 +53,6 @@ fn default_mru_estimator() -> ChannelBank<Estimator> {
         yaw: sg,
         yaw_unwrap_period: Some(std::f64::consts::TAU),
     }
-    .build()
-    .expect("the default MRU estimator is valid")
 }
 
 impl SensorPipeline {
@@ -64,6 +65,12 @@ impl SensorPipeline {
             }
             _ => Self::new(&SensorOptions::default()),
         }
+    }
+
+    /// The estimator that completes samples without rates, if any: the
+    /// twin's `rate_estimator` or its format's default.
+    pub fn rate_estimator(&self) -> Option<&ChannelBankConfig> {
+        self.estimator.as_ref()
     }
 
     pub fn new(options: &SensorOptions) -> Result<Self, (String, String)> {
@@ -80,21 +87,24 @@ impl SensorPipeline {
             )),
             None => None,
         };
-        let bank = match (&options.rate_estimator, &decoder) {
-            (Some(c), _) => Some(
-                c.build()
-                    .map_err(|e| (field("rate_estimator"), e.to_string()))?,
-            ),
+        let estimator = match (&options.rate_estimator, &decoder) {
+            (Some(c), _) => Some(c.clone()),
             (None, Some(_)) => Some(default_mru_estimator()),
             // cranetwin's JSON carries what its sender computed, unquantised:
             // the track's parabola through neighbouring samples.
             (None, None) => None,
         };
+        let bank = estimator
+            .as_ref()
+            .map(|c| c.build())
+            .transpose()
+            .map_err(|e| (field("rate_estimator"), e.to_string()))?;
         let lever = LeverArm::new(options.lever_arm_m.unwrap_or([0.0; 3]));
         lever.validate().map_err(|m| (field("lever_arm_m"), m))?;
         Ok(Self {
             decoder,
             bank,
+            estimator,
             lever,
             origin_s: None,
             decoded: Vec::new(),
@@ -357,7 +367,24 @@ mod tests {
         let rate = last.unwrap().rates.expect("estimated rates").heave_m_s;
         assert!((rate - 0.1).abs() < 0.03, "{rate}");
         assert!(last.unwrap().accelerations.is_some());
+        // The pipeline says which estimator it applies: the default here, the
+        // twin's own when it names one, none for JSON.
+        let applied = p.rate_estimator().expect("the default estimator");
+        assert_eq!(
+            applied.heave,
+            EstimatorConfig::SavitzkyGolay(SavitzkyGolayConfig::over_span(0.5, 3))
+        );
+        assert_eq!(applied.yaw_unwrap_period, Some(std::f64::consts::TAU));
+        let named: SensorOptions = serde_json::from_value(serde_json::json!({"format": "tss1",
+            "rate_estimator": {"heave": {"kind": "levant", "lipschitz": 2.0}, "roll": {"kind": "levant", "lipschitz": 2.0},
+                               "pitch": {"kind": "levant", "lipschitz": 2.0}, "yaw": {"kind": "levant", "lipschitz": 2.0}}}))
+        .unwrap();
+        assert_eq!(
+            SensorPipeline::new(&named).unwrap().rate_estimator(),
+            named.rate_estimator.as_ref()
+        );
         let mut json = SensorPipeline::new(&SensorOptions::default()).unwrap();
+        assert!(json.rate_estimator().is_none());
         let mut out = Vec::new();
         json.decode(
             br#"{"version": 1, "time_s": 1000.0, "heave_m": 0.1, "roll_rad": 0.0, "pitch_rad": 0.0}"#,

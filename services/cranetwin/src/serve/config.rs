@@ -65,8 +65,8 @@ pub struct ServeConfig {
     pub header_read_timeout: Duration,
     /// HTTP connections served at once.
     pub max_connections: usize,
-    /// HTTP connections one client address may hold at once; one more is
-    /// answered `429` and closed (serve/http.rs).
+    /// HTTP connections one client (an IPv4 address or an IPv6 /64) may
+    /// hold at once; one more is answered `429` and closed (serve/http.rs).
     pub max_connections_per_client: usize,
     /// Simulations (`POST /api/v1/simulations`) running at once.
     pub max_simulations: usize,

@@ -8,10 +8,12 @@
 //! - At most `max_connections` connections are served at once (more wait
 //!   in the kernel's backlog), so that open sockets cannot take the
 //!   process's file descriptors.
-//! - One client address holds at most `max_connections_per_client` of
-//!   them: its next connection is answered `429` (problem+json, with
-//!   `Retry-After`) and closed, so that one client opening SSE streams
-//!   without end cannot leave every other waiting in the backlog.
+//! - One client holds at most `max_connections_per_client` of them: its
+//!   next connection is answered `429` (problem+json, with `Retry-After`)
+//!   and closed, so that one client opening SSE streams without end cannot
+//!   leave every other waiting in the backlog. A client is an IPv4
+//!   address or an IPv6 /64 ([`client_of`]): a host is usually given a
+//!   whole /64, and could otherwise take another share with each address.
 //!
 //! SSE streams are unaffected otherwise: once a request is read, the
 //! response may last as long as it likes. All three are in the
@@ -20,7 +22,7 @@
 
 use std::collections::HashMap;
 use std::convert::Infallible;
-use std::net::IpAddr;
+use std::net::{IpAddr, Ipv6Addr};
 use std::pin::pin;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -60,8 +62,21 @@ pub struct ListenerStats {
     pub refused_per_client: AtomicU64,
 }
 
-/// Open connections by client address. Taken at a connection's open and
-/// close only, never per request.
+/// The client a peer address belongs to, for its share of connections: an
+/// IPv4 address itself (also when it comes IPv4-mapped, `::ffff:a.b.c.d`),
+/// an IPv6 address its /64 (the address with its last 64 bits zero).
+fn client_of(ip: IpAddr) -> IpAddr {
+    match ip {
+        IpAddr::V4(_) => ip,
+        IpAddr::V6(v6) => match v6.to_ipv4_mapped() {
+            Some(v4) => IpAddr::V4(v4),
+            None => IpAddr::V6(Ipv6Addr::from_bits(v6.to_bits() & !u128::from(u64::MAX))),
+        },
+    }
+}
+
+/// Open connections by client ([`client_of`]). Taken at a connection's
+/// open and close only, never per request.
 #[derive(Debug, Default)]
 struct Clients(Mutex<HashMap<IpAddr, usize>>);
 
@@ -135,7 +150,7 @@ pub async fn serve(
             _ = stopped(&mut stop) => break,
         };
         let _ = stream.set_nodelay(true);
-        let client = clients.enter(peer.ip(), limits.max_connections_per_client);
+        let client = clients.enter(client_of(peer.ip()), limits.max_connections_per_client);
         let refused = client.is_none();
         // A refused connection gives its slot back at once and waits at
         // most `REFUSAL_READ_TIMEOUT` for its request, so that the client
@@ -166,8 +181,9 @@ pub async fn serve(
                 if refused {
                     return Ok::<_, Infallible>(
                         ApiError::TooManyConnections(format!(
-                            "this client address holds {max_per_client} open connections, \
-                             the service's max_connections_per_client: close one, or reuse it"
+                            "this client (its address, or its IPv6 /64) holds {max_per_client} open \
+                             connections, the service's max_connections_per_client: close one, \
+                             or reuse it"
                         ))
                         .into_response(),
                     );
@@ -205,4 +221,29 @@ pub async fn serve(
 /// Resolves once `stop` is true (or its sender is gone).
 async fn stopped(stop: &mut watch::Receiver<bool>) {
     let _ = stop.wait_for(|s| *s).await;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_client_is_an_ipv4_address_or_an_ipv6_slash_64() {
+        let ip = |s: &str| s.parse::<IpAddr>().unwrap();
+        assert_eq!(client_of(ip("192.0.2.7")), ip("192.0.2.7"));
+        assert_eq!(client_of(ip("::ffff:192.0.2.7")), ip("192.0.2.7"));
+        assert_eq!(
+            client_of(ip("2001:db8:1:2:aaaa:bbbb:cccc:dddd")),
+            ip("2001:db8:1:2::")
+        );
+        assert_eq!(
+            client_of(ip("2001:db8:1:2::1")),
+            client_of(ip("2001:db8:1:2:ffff::9"))
+        );
+        assert_ne!(
+            client_of(ip("2001:db8:1:2::1")),
+            client_of(ip("2001:db8:1:3::1"))
+        );
+        assert_eq!(client_of(ip("::1")), ip("::"));
+    }
 }

@@ -9,7 +9,9 @@ drag-to-zoom, the readout under the pointer and CSV download, the compare
 view reached from the run page (and on the service clock),
 the controller editor (saved, malformed, refused), a long transfer started
 from the keyboard only and watched for 20 s (JS heap and DOM node count
-flat, animation frames smooth) then cancelled, and the fleet's filters.
+flat, animation frames smooth) then cancelled, the fleet's filters, a
+twin on a TSS1 feed through the form, and deleting a run and a twin (a
+dismissed confirmation first, which changes nothing).
 Screenshots go to the artifacts folder; the measured numbers to the log.
 
     python3 tests/dashboard/e2e.py --base http://127.0.0.1:PORT --artifacts DIR
@@ -661,6 +663,7 @@ def test(page, base, art):
           f"the live view's elements other than ticks and grid lines went {rest_a} -> {rest_b}")
     shot("twin-live.png")
     expect(page.locator("button#cancel-run"), "#cancel-run while running").to_be_enabled()
+    expect(page.locator("button#delete-twin"), "#delete-twin while running").to_be_disabled()
     page.locator("button#cancel-run").click()
     expect(page.locator("#twin-state"), "#twin-state after #cancel-run").to_have_text(
         re.compile(r"^\s*idle\s*$")
@@ -738,6 +741,39 @@ def test(page, base, art):
     check(doc["motion"]["kind"] == "rest" and sensor.get("format") == "tss1" and sensor.get("lever_arm_m") == [1, -8, 3],
           f"the form's sensor did not reach the twin: {doc['motion']}")
     log(f"  twin {mru_id}: motion {json.dumps(doc['motion'])}")
+
+    # An ended run goes from its page, back to its twin, whose Runs table no
+    # longer lists it; the other runs keep their samples.
+    log("11. delete the cancelled run, then the MRU twin")
+    page.goto(f"{base}/#/runs/{run3}")
+    delete_run = page.locator("button#delete-this-run")
+    expect(delete_run, "#delete-this-run on an ended run").to_be_visible()
+    page.once("dialog", lambda d: d.dismiss())
+    delete_run.click()
+    expect(delete_run, "#delete-this-run after a dismissed confirmation").to_be_enabled()
+    check(page.request.get(f"{base}/api/v1/runs/{run3}").status == 200,
+          "a dismissed confirmation deleted the run")
+    page.once("dialog", lambda d: d.accept())
+    delete_run.click()
+    expect(page, "a deleted run's page goes to its twin").to_have_url(re.compile(rf"#/twins/{re.escape(twin_id)}$"))
+    check(page.request.get(f"{base}/api/v1/runs/{run3}").status == 404, f"run {run3} is still there")
+    expect_run_listed(page, run1, "finished", "the twin's other run after a delete")
+    expect(run_row(page, run3), "the deleted run's row").to_have_count(0)
+    check(page.request.get(f"{base}/api/v1/runs/{run1}/trajectory?max_points=2").status == 200,
+          f"run {run1} lost its samples")
+    no_error_box(page, "twin page after a run's delete")
+
+    # A twin goes from its page to the fleet, which no longer lists it.
+    page.goto(f"{base}/#/twins/{mru_id}")
+    delete_twin = page.locator("button#delete-twin")
+    expect(delete_twin, "#delete-twin on an idle twin").to_be_enabled()
+    page.once("dialog", lambda d: d.accept())
+    delete_twin.click()
+    expect(page, "a deleted twin's page goes to the fleet").to_have_url(re.compile(r"#/$"))
+    check(page.request.get(f"{base}/api/v1/twins/{mru_id}").status == 404, f"twin {mru_id} is still there")
+    expect(page.locator(f'table#fleet-table tr[data-twin-id="{twin_id}"]'), "the fleet lists the other twin").to_be_visible()
+    expect(page.locator(f'table#fleet-table tr[data-twin-id="{mru_id}"]'), "the deleted twin's fleet row").to_have_count(0)
+    no_error_box(page, "fleet after a twin's delete")
 
 
 def main():

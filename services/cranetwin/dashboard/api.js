@@ -47,6 +47,7 @@ export async function request(method, path, body, { signal } = {}) {
 export const get = (p, o) => request('GET', p, undefined, o);
 export const post = (p, b, o) => request('POST', p, b === undefined ? {} : b, o);
 export const patch = (p, b, o) => request('PATCH', p, b, o);
+export const del = (p, o) => request('DELETE', p, undefined, o);
 
 export function qs(params) {
   const u = new URLSearchParams();

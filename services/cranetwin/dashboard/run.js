@@ -1,6 +1,6 @@
 // #/runs/{id} — a run: status, metrics, trajectory plots with zoom, CSV,
 // and a way into the comparison.
-import { get, post, qs, csvUrl } from './api.js';
+import { get, post, del, qs, csvUrl } from './api.js';
 import { h, clear, fmt, shortId, fmtTime } from './util.js';
 import { Plot, rowSeries } from './plot.js';
 
@@ -57,6 +57,16 @@ export function runPage(root, ctx, id) {
   const cancel = h('button#cancel-this-run.danger', { type: 'button', text: 'Cancel run', hidden: true, onclick: async () => {
     try { await post(`/runs/${enc}/cancel`); refresh(); } catch (e) { ctx.showError(`Cancel: ${e.message}`); }
   } });
+  // An ended run goes with its samples (DELETE /runs/{id}); the service
+  // refuses it while a twin replays the run's feed, and says which.
+  const remove = h('button#delete-this-run.danger', { type: 'button', text: 'Delete run', hidden: true, onclick: async () => {
+    if (!window.confirm(`Delete run ${shortId(id)} with its samples?`)) return;
+    remove.disabled = true;
+    try {
+      await del(`/runs/${enc}`);
+      ctx.go(run && run.twin_id ? `#/twins/${encodeURIComponent(run.twin_id)}` : '#/');
+    } catch (e) { ctx.showError(`Delete: ${e.message}`); remove.disabled = false; }
+  } });
   const twinLink = h('span');
 
   root.append(h('section.page.run',
@@ -64,7 +74,7 @@ export function runPage(root, ctx, id) {
     h('div.readouts',
       h('div.readout', h('span.label', 'Status'), status),
       h('div.readout', h('span.label', 'Progress'), progress, progText),
-      h('div.readout.actions', download, cancel)),
+      h('div.readout.actions', download, cancel, remove)),
     fault,
     h('section.card', h('h2', 'Trajectory'), h('div.row', zoomReset, zoomInfo), plotsBox),
     h('section.card', h('h2', 'Compare'), cmpForm),
@@ -96,6 +106,7 @@ export function runPage(root, ctx, id) {
     progress.value = Math.min(1, r.progress || 0);
     progText.textContent = `${fmt(r.simulated_s)} / ${fmt(r.duration_s)} s, ${r.sample_count} samples`;
     cancel.hidden = r.status !== 'running';
+    remove.hidden = r.status === 'running' || r.status === 'queued';
     clear(meta).append(
       h('dt', 'Kind'), h('dd', r.kind),
       h('dt', 'Pace'), h('dd', r.pace),

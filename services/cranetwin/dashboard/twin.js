@@ -1,6 +1,6 @@
 // #/twins/{id} — one twin live: schematic, rolling plots, transfer,
 // cancel, controller editor, its runs.
-import { get, post, patch, model as getModel, liveUrl, qs } from './api.js';
+import { get, post, patch, del, model as getModel, liveUrl, qs } from './api.js';
 import { h, clear, fmt, fmtRad, deg, swayMag, seaSummary, shortId, fmtTime } from './util.js';
 import { Plot, RingTable } from './plot.js';
 import { Schematic } from './schematic.js';
@@ -33,11 +33,12 @@ export function twinPage(root, ctx, id) {
   const progress = h('progress', { max: 1, value: 0, 'aria-label': 'run progress' });
   const runLinks = h('div.run-links');
   const cancel = h('button#cancel-run.danger', { type: 'button', disabled: true, text: 'Cancel run', onclick: onCancel });
+  const remove = h('button#delete-twin.danger', { type: 'button', disabled: true, text: 'Delete twin', onclick: onDelete });
   const readouts = h('div.readouts',
     h('div.readout', h('span.label', 'State'), stateEl),
     h('div.readout', h('span.label', 'Sway (ground)'), swayNow, swayRad),
     h('div.readout', h('span.label', 'Run time'), tNow, progress),
-    h('div.readout.actions', runLinks, cancel));
+    h('div.readout.actions', runLinks, cancel, remove));
 
   const svg = document.createElementNS('http://www.w3.org/2000/svg', 'svg');
   svg.id = 'schematic';
@@ -237,6 +238,7 @@ export function twinPage(root, ctx, id) {
     faultBox.textContent = tw.state === 'faulted' ? `Faulted: ${tw.fault_reason || 'unknown reason'}` : '';
     const running = tw.state === 'running';
     cancel.disabled = !running;
+    remove.disabled = running;
     startBtn.disabled = running;
     saveCtrl.disabled = running;
     ctrlText.readOnly = running;
@@ -343,6 +345,17 @@ export function twinPage(root, ctx, id) {
       await post(`/runs/${encodeURIComponent(twin.current_run)}/cancel`);
       await refreshTwin();
     } catch (err) { ctx.showError(`Cancel: ${err.message}`); cancel.disabled = false; }
+  }
+
+  // The twin goes; its runs stay, listed without it (DELETE /twins/{id}).
+  async function onDelete() {
+    if (!twin || twin.state === 'running') return;
+    if (!window.confirm(`Delete twin ${twin.name || shortId(id)}? Its runs are kept.`)) return;
+    remove.disabled = true;
+    try {
+      await del(`/twins/${enc}`);
+      ctx.go('#/');
+    } catch (err) { ctx.showError(`Delete: ${err.message}`); remove.disabled = false; }
   }
 
   async function onSaveController(e) {

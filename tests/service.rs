@@ -2106,6 +2106,62 @@ fn a_killed_service_marks_its_run_interrupted_and_keeps_its_samples() {
     let doc = svc.get(&format!("/api/v1/runs/{quick}"));
     assert_eq!(doc.status, 200, "{}", doc.text);
     assert_eq!(doc.json()["status"], "interrupted", "{}", doc.text);
+
+    // Every run the service keeps, across twins: the interrupted ones,
+    // newest first, also once their twin is deleted; the simulations by
+    // kind; a bad filter named.
+    let ids = |list: &Value| -> Vec<String> {
+        list["items"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r["id"].as_str().unwrap().to_string())
+            .collect()
+    };
+    let all = svc.get("/api/v1/runs?status=interrupted").json();
+    assert_eq!(ids(&all), [quick.clone(), run.clone()], "{all}");
+    let sim = svc.post(
+        "/api/v1/simulations",
+        &example(&checked_in_openapi(), "SimulationRequest"),
+    );
+    assert_eq!(sim.status, 202, "{}", sim.text);
+    let sim = sim.json()["run_id"].as_str().unwrap().to_string();
+    let sims = svc.get("/api/v1/runs?kind=simulation").json();
+    assert_eq!(ids(&sims), [sim], "{sims}");
+    let mine = svc
+        .get(&format!(
+            "/api/v1/runs?twin_id={twin}&kind=transfer&limit=1"
+        ))
+        .json();
+    assert_eq!(
+        (mine["total"].as_u64(), ids(&mine)),
+        (Some(2), vec![quick.clone()]),
+        "{mine}"
+    );
+    assert_eq!(svc.delete(&format!("/api/v1/twins/{twin}")).status, 204);
+    let orphans = svc.get("/api/v1/runs?status=interrupted").json();
+    assert_eq!(ids(&orphans), [quick.clone(), run.clone()], "{orphans}");
+    assert!(
+        orphans["items"][0]
+            .get("twin_id")
+            .is_none_or(|t| t.is_null()),
+        "{orphans}"
+    );
+    assert_eq!(
+        svc.get(&format!("/api/v1/runs?twin_id={twin}")).json()["total"],
+        0
+    );
+    for (query, field) in [
+        ("kind=flying", "kind"),
+        ("status=queued", "status"),
+        ("limit=0", "limit"),
+    ] {
+        let r = svc.get(&format!("/api/v1/runs?{query}"));
+        assert_eq!(r.status, 422, "{query}: {}", r.text);
+        assert_eq!(r.json()["field"], field, "{query}: {}", r.text);
+    }
+    let r = svc.get("/api/v1/runs?colour=red");
+    assert_eq!(r.status, 400, "{}", r.text);
 }
 
 #[test]

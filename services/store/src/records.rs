@@ -222,6 +222,7 @@ pub struct RunFinish {
 pub struct RunFilter {
     pub twin_id: Option<String>,
     pub status: Option<RunStatus>,
+    pub kind: Option<RunKind>,
     pub limit: u32,
     pub offset: u64,
 }
@@ -231,6 +232,7 @@ impl Default for RunFilter {
         RunFilter {
             twin_id: None,
             status: None,
+            kind: None,
             limit: 100,
             offset: 0,
         }

@@ -61,6 +61,9 @@ impl Store {
             if let Some(status) = filter.status {
                 qb.push(" AND status = ").push_bind(status.as_str());
             }
+            if let Some(kind) = filter.kind {
+                qb.push(" AND kind = ").push_bind(kind.as_str());
+            }
         };
         let mut count = QueryBuilder::new("SELECT COUNT(*) FROM runs");
         push_where(&mut count);
@@ -611,6 +614,31 @@ mod tests {
             .unwrap();
         assert_eq!(total, 1);
         assert_eq!(ids(&page), ["r4"]);
+        // Every twin's runs and the simulations, by kind.
+        store
+            .insert_run(&new_run("sim", None, 2, RunStatus::Queued))
+            .await
+            .unwrap();
+        let (page, total) = store.list_runs(&RunFilter::default()).await.unwrap();
+        assert_eq!(total, 10);
+        assert_eq!(page[0].id, "sim");
+        let (page, total) = store
+            .list_runs(&RunFilter {
+                kind: Some(RunKind::Simulation),
+                ..Default::default()
+            })
+            .await
+            .unwrap();
+        assert_eq!((total, ids(&page)), (1, vec!["sim".to_string()]));
+        let (_, total) = store
+            .list_runs(&RunFilter {
+                kind: Some(RunKind::Transfer),
+                status: Some(RunStatus::Running),
+                ..Default::default()
+            })
+            .await
+            .unwrap();
+        assert_eq!(total, 5);
     }
 
     #[tokio::test]

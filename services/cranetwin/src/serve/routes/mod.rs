@@ -43,6 +43,7 @@ pub fn router(state: AppStateRef) -> Router {
         .route("/twins/{id}/feed", post(twins::feed))
         .route("/twins/{id}/feed/raw", post(twins::feed_raw))
         .route("/twins/{id}/live", get(twins::live))
+        .route("/runs", get(runs::list_all))
         .route("/runs/{id}", get(runs::get_one).delete(runs::delete))
         .route("/runs/{id}/cancel", post(runs::cancel))
         .route("/runs/{id}/trajectory", get(runs::trajectory))

@@ -15,7 +15,7 @@ use super::{catalogue, runs, system, twins};
     info(title = "cranetwin", description = "Digital twins of cranes on moving vessels. SI units, radians. Errors are application/problem+json naming the offending field. Zenoh keys and payloads: docs/api.md."),
     paths(
         twins::create, twins::list, twins::get_one, twins::update, twins::delete, twins::transfer, twins::feed, twins::feed_raw, twins::live,
-        runs::get_one, runs::delete, runs::list_for_twin, runs::cancel, runs::trajectory, runs::simulate,
+        runs::get_one, runs::delete, runs::list_for_twin, runs::list_all, runs::cancel, runs::trajectory, runs::simulate,
         catalogue::models, catalogue::model, catalogue::scenarios,
         system::healthz, system::readyz, system::metrics,
     ),

@@ -198,32 +198,81 @@ pub async fn list_for_twin(
     if state.registry.twin(&id).is_none() {
         return Err(ApiError::not_found("twin", &id));
     }
-    let status = match &q.status {
-        None => None,
-        // The statuses a run shows through this API (the store also knows
-        // `queued`, which the service does not use).
-        Some(s) if RUN_STATUSES.contains(&s.as_str()) => Some(
-            s.parse::<store::RunStatus>()
-                .map_err(|e| ApiError::invalid("status", e))?,
-        ),
-        Some(s) => {
-            return Err(ApiError::invalid(
-                "status",
-                format!("'{s}' is not one of {}", RUN_STATUSES.join(", ")),
-            ))
-        }
+    let filter = RunFilter {
+        twin_id: Some(id),
+        status: run_status(q.status.as_deref())?,
+        limit: super::page_limit(q.limit)?,
+        offset: q.offset.unwrap_or(0),
+        ..Default::default()
     };
-    let limit = super::page_limit(q.limit)?;
-    let offset = q.offset.unwrap_or(0);
-    let (page, total) = state
-        .store
-        .list_runs(&RunFilter {
-            twin_id: Some(id),
-            status,
-            limit,
-            offset,
+    list(&state, &filter).await
+}
+
+#[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+#[serde(deny_unknown_fields)]
+pub struct AllRunsQuery {
+    /// Only the runs of this twin. (The runs of a deleted twin stay, with
+    /// no `twin_id`.)
+    pub twin_id: Option<String>,
+    /// Only runs with this status (`interrupted`: those a crash cut short).
+    pub status: Option<String>,
+    /// Only transfers (`transfer`) or simulations (`simulation`).
+    pub kind: Option<String>,
+    /// Page size, 1 to 1000 (default 100).
+    pub limit: Option<u32>,
+    pub offset: Option<u64>,
+}
+
+/// Every run the service keeps, newest first: the transfers of every twin,
+/// those of deleted twins (which no longer name one) and the simulations,
+/// which belong to no twin.
+#[utoipa::path(get, path = "/api/v1/runs", tag = "runs", params(AllRunsQuery),
+    responses((status = 200, body = RunList), (status = 422, body = Problem)))]
+pub async fn list_all(
+    State(state): State<AppStateRef>,
+    ApiQuery(q): ApiQuery<AllRunsQuery>,
+) -> Result<Json<RunList>, ApiError> {
+    let kind = q
+        .kind
+        .as_deref()
+        .map(|k| {
+            k.parse::<store::RunKind>().map_err(|_| {
+                ApiError::invalid("kind", format!("'{k}' is not one of transfer, simulation"))
+            })
         })
-        .await?;
+        .transpose()?;
+    let filter = RunFilter {
+        twin_id: q.twin_id,
+        status: run_status(q.status.as_deref())?,
+        kind,
+        limit: super::page_limit(q.limit)?,
+        offset: q.offset.unwrap_or(0),
+    };
+    list(&state, &filter).await
+}
+
+/// A `status` query value as the store's status: one of those a run shows
+/// through this API (the store also knows `queued`, which the service does
+/// not use).
+fn run_status(status: Option<&str>) -> Result<Option<store::RunStatus>, ApiError> {
+    match status {
+        None => Ok(None),
+        Some(s) if RUN_STATUSES.contains(&s) => s
+            .parse::<store::RunStatus>()
+            .map(Some)
+            .map_err(|e| ApiError::invalid("status", e)),
+        Some(s) => Err(ApiError::invalid(
+            "status",
+            format!("'{s}' is not one of {}", RUN_STATUSES.join(", ")),
+        )),
+    }
+}
+
+/// A page of runs, each as the service shows it now (a running run from
+/// memory, an ended one from the store).
+async fn list(state: &AppStateRef, filter: &RunFilter) -> Result<Json<RunList>, ApiError> {
+    let (page, total) = state.store.list_runs(filter).await?;
     let items = page
         .iter()
         .map(|r| {
@@ -237,8 +286,8 @@ pub async fn list_for_twin(
     Ok(Json(RunList {
         items,
         total,
-        limit: limit as u64,
-        offset,
+        limit: u64::from(filter.limit),
+        offset: filter.offset,
     }))
 }
 

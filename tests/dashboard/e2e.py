@@ -10,8 +10,9 @@ view reached from the run page (and on the service clock),
 the controller editor (saved, malformed, refused), a long transfer started
 from the keyboard only and watched for 20 s (JS heap and DOM node count
 flat, animation frames smooth) then cancelled, the fleet's filters, a
-twin on a TSS1 feed through the form, and deleting a run and a twin (a
-dismissed confirmation first, which changes nothing).
+twin on a TSS1 feed through the form, deleting a run and a twin (a
+dismissed confirmation first, which changes nothing), and the runs page
+with its filters.
 Screenshots go to the artifacts folder; the measured numbers to the log.
 
     python3 tests/dashboard/e2e.py --base http://127.0.0.1:PORT --artifacts DIR
@@ -774,6 +775,28 @@ def test(page, base, art):
     expect(page.locator(f'table#fleet-table tr[data-twin-id="{twin_id}"]'), "the fleet lists the other twin").to_be_visible()
     expect(page.locator(f'table#fleet-table tr[data-twin-id="{mru_id}"]'), "the deleted twin's fleet row").to_have_count(0)
     no_error_box(page, "fleet after a twin's delete")
+
+    # Every run, across twins, with its filters.
+    log("12. the runs page and its filters")
+    page.locator("a#nav-runs").click()
+    expect(page, "a#nav-runs opens #/runs").to_have_url(re.compile(r"#/runs$"))
+    listed = page.locator(f'table#runs-table tr[data-run-id="{run1}"]')
+    expect(listed, "the runs page lists the first run").to_be_visible()
+    expect(listed.locator("td.status"), "its td.status").to_have_text(re.compile(r"^\s*finished\s*$"))
+    expect(listed.locator(f'td.twin a[href="#/twins/{twin_id}"]'), "its twin link").to_have_count(1)
+    expect(page.locator(f'table#runs-table tr[data-run-id="{run3}"]'), "the deleted run's row").to_have_count(0)
+    page.locator("select#runs-status").select_option("interrupted")
+    expect(listed, 'select#runs-status "interrupted" hides a finished run').to_be_hidden()
+    expect(page.get_by_text("No runs match."), "the empty note").to_be_visible()
+    page.locator("select#runs-status").select_option("finished")
+    expect(listed, 'select#runs-status "finished" shows it').to_be_visible()
+    page.locator("select#runs-kind").select_option("simulation")
+    expect(listed, 'select#runs-kind "simulation" hides a transfer').to_be_hidden()
+    page.locator("select#runs-kind").select_option("transfer")
+    expect(listed, 'select#runs-kind "transfer" shows it').to_be_visible()
+    listed.locator("a.run-link").click()
+    expect(page, "a run's link opens its page").to_have_url(re.compile(rf"#/runs/{re.escape(run1)}$"))
+    no_error_box(page, "runs page")
 
 
 def main():

@@ -4,6 +4,7 @@ import { getToken, setToken } from './api.js';
 import { fleetPage } from './fleet.js';
 import { twinPage } from './twin.js';
 import { runPage } from './run.js';
+import { runsPage } from './runs.js';
 import { comparePage } from './compare.js';
 import { createPage } from './create.js';
 import { h } from './util.js';
@@ -42,10 +43,11 @@ function route() {
   if (parts.length === 0) { page = () => fleetPage(root, ctx); nav = 'nav-fleet'; }
   else if (parts[0] === 'twins' && parts[1]) page = () => twinPage(root, ctx, parts[1]);
   else if (parts[0] === 'runs' && parts[1]) page = () => runPage(root, ctx, parts[1]);
+  else if (parts[0] === 'runs') { page = () => runsPage(root, ctx, params); nav = 'nav-runs'; }
   else if (parts[0] === 'compare') page = () => comparePage(root, ctx, (params.get('runs') || '').split(',').map((x) => x.trim()).filter(Boolean), params.get('channels'));
   else if (parts[0] === 'create') { page = () => createPage(root, ctx); nav = 'nav-create'; }
   else page = () => { root.append(h('section.page', h('h1', 'Not found'), h('p', h('a', { href: '#/', text: 'Back to the fleet' })))); };
-  for (const id of ['nav-fleet', 'nav-create']) {
+  for (const id of ['nav-fleet', 'nav-runs', 'nav-create']) {
     const a = document.getElementById(id);
     if (id === nav) a.setAttribute('aria-current', 'page'); else a.removeAttribute('aria-current');
   }

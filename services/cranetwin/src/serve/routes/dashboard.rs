@@ -52,6 +52,11 @@ const ASSETS: &[(&str, &str, &str)] = &[
         include_str!("../../../dashboard/run.js"),
     ),
     (
+        "runs.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../../../dashboard/runs.js"),
+    ),
+    (
         "compare.js",
         "text/javascript; charset=utf-8",
         include_str!("../../../dashboard/compare.js"),
@@ -95,5 +100,27 @@ pub async fn asset(Path(file): Path<String>) -> Response {
     match ASSETS.iter().find(|(name, _, _)| *name == file) {
         Some((_, content_type, body)) => page(content_type, body),
         None => (StatusCode::NOT_FOUND, "no such dashboard file").into_response(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ASSETS;
+
+    /// A file added to `dashboard/` and not to [`ASSETS`] would be a
+    /// module the page cannot load.
+    #[test]
+    fn every_dashboard_file_is_served() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("dashboard");
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let name = entry.unwrap().file_name().into_string().unwrap();
+            if name == "index.html" {
+                continue;
+            }
+            assert!(
+                ASSETS.iter().any(|(served, _, _)| *served == name),
+                "dashboard/{name} is not in ASSETS"
+            );
+        }
     }
 }

@@ -742,6 +742,9 @@ def test(page, base, art):
     check(doc["motion"]["kind"] == "rest" and sensor.get("format") == "tss1" and sensor.get("lever_arm_m") == [1, -8, 3],
           f"the form's sensor did not reach the twin: {doc['motion']}")
     log(f"  twin {mru_id}: motion {json.dumps(doc['motion'])}")
+    # The twin names no estimator: its page says which one its format takes.
+    expect(page.locator("dd#rate-estimator"), "the MRU twin's estimator").to_have_text(
+        "Savitzky-Golay order 3 over 0.5 s")
 
     # An ended run goes from its page, back to its twin, whose Runs table no
     # longer lists it; the other runs keep their samples.

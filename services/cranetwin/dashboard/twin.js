@@ -220,6 +220,18 @@ export function twinPage(root, ctx, id) {
     openStream();
   }
 
+  // How a live feed's samples without rates get them: the estimator the
+  // twin named, or its format's default (the document's feed.rate_estimator).
+  function estimatorRows(bank) {
+    if (!bank || !bank.heave) return [];
+    const one = (e) => (e.kind === 'savitzky_golay'
+      ? `Savitzky-Golay order ${e.order}${e.span_s ? ` over ${e.span_s} s` : ` over ${e.window} samples`}`
+      : e.kind === 'levant' ? `Levant, L ${e.lipschitz}` : e.kind);
+    const kinds = ['heave', 'roll', 'pitch', 'yaw'].map((c) => one(bank[c] || {}));
+    const text = kinds.every((k) => k === kinds[0]) ? kinds[0] : kinds.map((k, i) => `${['heave', 'roll', 'pitch', 'yaw'][i]} ${k}`).join('; ');
+    return [h('dt', 'Rate estimator'), h('dd#rate-estimator', text)];
+  }
+
   function renderTwin() {
     const tw = twin;
     title.textContent = tw.name || tw.id;
@@ -232,6 +244,7 @@ export function twinPage(root, ctx, id) {
       h('dt', 'Model'), h('dd', tw.model.kind),
       h('dt', 'Controller'), h('dd', (tw.controller && tw.controller.law && tw.controller.law.kind) || '—'),
       h('dt', 'Sea'), h('dd', `${sea.kind} ${sea.text}`),
+      ...estimatorRows(tw.feed && tw.feed.rate_estimator),
       h('dt', 'Stands at'), h('dd', desc ? desc.coordinates.map((c, i) => `${c.name} ${c.unit === 'rad' ? fmtRad(tw.current_q[i]) : `${fmt(tw.current_q[i])} ${c.unit}`}`).join(', ') : (tw.current_q || []).map((v) => fmt(v)).join(', ')),
       h('dt', 'Id'), h('dd.mono', tw.id));
     faultBox.hidden = tw.state !== 'faulted';

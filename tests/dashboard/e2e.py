@@ -797,6 +797,11 @@ def test(page, base, art):
     expect(listed, 'select#runs-kind "simulation" hides a transfer').to_be_hidden()
     page.locator("select#runs-kind").select_option("transfer")
     expect(listed, 'select#runs-kind "transfer" shows it').to_be_visible()
+    # A refresh (every 3 s) keeps the rows, so a focused link stays focused.
+    listed.locator("a.run-link").focus()
+    page.wait_for_timeout(3500)
+    check(listed.locator("a.run-link").evaluate("(a) => a === document.activeElement"),
+          "a refresh of the runs page took the focus from a run's link")
     listed.locator("a.run-link").click()
     expect(page, "a run's link opens its page").to_have_url(re.compile(rf"#/runs/{re.escape(run1)}$"))
     no_error_box(page, "runs page")

@@ -56,22 +56,51 @@ export function runsPage(root, ctx, params) {
     if (alive) timer = setTimeout(refresh, 3000);
   }
 
+  // Rows are kept by run id and updated in place, so that a refresh does
+  // not take the focus from a link or reorder what the reader is on.
+  const rows = new Map();
   function render(list) {
     const items = list.items || [];
-    clear(tbody).append(...items.map((r) => h('tr', { dataset: { runId: r.id } },
-      h('td.run', h('a.run-link', { href: `#/runs/${encodeURIComponent(r.id)}`, text: runLabel(r) })),
-      h('td.kind', r.kind),
-      h('td.twin', r.twin_id
-        ? h('a', { href: `#/twins/${encodeURIComponent(r.twin_id)}`, text: shortId(r.twin_id) })
-        : (r.kind === 'transfer' ? 'deleted' : '—')),
-      h('td.status', { class: `status status-${r.status}`, text: r.status }),
-      h('td.simulated', `${fmt(r.simulated_s)} s`),
-      h('td.started', fmtTime(r.created_at)))));
+    const seen = new Set();
+    items.forEach((r, i) => {
+      seen.add(r.id);
+      let row = rows.get(r.id);
+      if (!row) { row = makeRow(r); rows.set(r.id, row); }
+      updateRow(row, r);
+      if (tbody.children[i] !== row.tr) tbody.insertBefore(row.tr, tbody.children[i] || null);
+    });
+    for (const [id, row] of rows) if (!seen.has(id)) { row.tr.remove(); rows.delete(id); }
     const total = list.total ?? items.length;
     summary.textContent = total ? `${offset + 1}–${offset + items.length} of ${total}` : '';
     prev.disabled = offset === 0;
     next.disabled = offset + items.length >= total;
     empty.hidden = items.length > 0;
+  }
+
+  function makeRow(r) {
+    const row = {
+      link: h('a.run-link', { href: `#/runs/${encodeURIComponent(r.id)}` }),
+      kind: h('td.kind'), twin: h('td.twin'), status: h('td.status'),
+      simulated: h('td.simulated'), started: h('td.started'),
+    };
+    row.tr = h('tr', { dataset: { runId: r.id } },
+      h('td.run', row.link), row.kind, row.twin, row.status, row.simulated, row.started);
+    return row;
+  }
+
+  function updateRow(row, r) {
+    row.link.textContent = runLabel(r);
+    row.kind.textContent = r.kind;
+    if (row.twinId !== r.twin_id || !row.twin.firstChild) {
+      row.twinId = r.twin_id;
+      clear(row.twin).append(r.twin_id
+        ? h('a', { href: `#/twins/${encodeURIComponent(r.twin_id)}`, text: shortId(r.twin_id) })
+        : (r.kind === 'transfer' ? 'deleted' : '—'));
+    }
+    row.status.textContent = r.status;
+    row.status.className = `status status-${r.status}`;
+    row.simulated.textContent = `${fmt(r.simulated_s)} s`;
+    row.started.textContent = fmtTime(r.created_at);
   }
 
   refresh();

@@ -708,3 +708,35 @@ pub fn trajectory_fetch(seconds: f64, repeats: usize) -> anyhow::Result<FetchRep
     let _ = std::fs::remove_dir_all(&dir);
     Ok(report)
 }
+
+#[cfg(test)]
+mod tests {
+    use cranetwin_twin::{run_scenario, Scenario};
+
+    /// The capacity bench's scenarios (`bench/service-*.json`, any of them a
+    /// `--scenario`) parse and run: their first second, without a fault.
+    #[test]
+    fn every_bench_scenario_runs() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../bench");
+        let mut seen = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            if !(name.starts_with("service-") && name.ends_with(".json")) {
+                continue;
+            }
+            let mut scenario: Scenario =
+                serde_json::from_str(&std::fs::read_to_string(&path).unwrap())
+                    .unwrap_or_else(|e| panic!("{name}: {e}"));
+            scenario.duration_s = 1.0;
+            let run = run_scenario(&scenario).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert!(run.fault.is_none(), "{name}: {:?}", run.fault);
+            seen += 1;
+        }
+        assert!(
+            seen >= 3,
+            "only {seen} bench scenarios in {}",
+            dir.display()
+        );
+    }
+}

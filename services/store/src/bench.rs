@@ -16,7 +16,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::samples::{append_rows, compact_tail, load_cursor};
-use super::{NewRun, RunKind, RunStatus, Store, StoreError};
+use super::{NewRun, RunKind, RunStatus, Store, StoreError, TrajectoryQuery};
 
 /// What to record: the target is one hour at 20 Hz (72,000 rows)
 /// of about 30 channels, 5 rows per commit (what the writer commits every
@@ -156,7 +156,13 @@ pub async fn trajectory_bench(
     for _ in 0..repeats {
         let t0 = Instant::now();
         let d = store
-            .trajectory("bench", None, None, None, Some(max_points))
+            .trajectory(
+                "bench",
+                TrajectoryQuery {
+                    max_points: Some(max_points),
+                    ..Default::default()
+                },
+            )
             .await?;
         decimated.push(t0.elapsed().as_secs_f64());
         decimated_points = d.len();
@@ -166,7 +172,9 @@ pub async fn trajectory_bench(
     let mut csv_bytes = 0;
     for _ in 0..repeats {
         let t0 = Instant::now();
-        let t = store.trajectory("bench", None, None, None, None).await?;
+        let t = store
+            .trajectory("bench", TrajectoryQuery::default())
+            .await?;
         full.push(t0.elapsed().as_secs_f64());
         let mut csv = Vec::new();
         t.write_csv(&mut csv)

@@ -61,7 +61,7 @@ pub use records::{
     TwinFilter, TwinRecord, TwinState, TwinUpdate, MAX_NAME_LEN, MAX_PAGE,
 };
 pub use runs::INTERRUPTED_REASON;
-pub use trajectory::{Trajectory, TrajectoryPlan};
+pub use trajectory::{Trajectory, TrajectoryPlan, TrajectoryQuery};
 pub use writer::{Writer, WriterHandle, WriterStats, COMMIT_INTERVAL, HOLD_WHILE_BUSY};
 
 /// The migrations in `migrations/` at the repository root, compiled in.

@@ -361,6 +361,7 @@ pub(crate) async fn finish_run_in(
 #[cfg(test)]
 mod tests {
     use super::super::testing::{columns, new_run, new_twin, TempDb};
+    use super::super::TrajectoryQuery;
     use super::super::TwinState;
     use super::*;
 
@@ -408,7 +409,7 @@ mod tests {
         ));
         // The other run and the twin are untouched.
         let t = store
-            .trajectory("kept", None, None, None, None)
+            .trajectory("kept", TrajectoryQuery::default())
             .await
             .unwrap();
         assert_eq!(t.data, super::super::testing::rows(0, 500, 4));

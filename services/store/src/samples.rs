@@ -302,6 +302,7 @@ pub(crate) fn value_at(data: &[u8], i: usize) -> f64 {
 mod tests {
     use super::super::testing::{new_run, rows, TempDb};
     use super::super::Store;
+    use super::super::TrajectoryQuery;
     use super::*;
 
     /// (row_count) of each chunk of `run`, in order.
@@ -350,7 +351,10 @@ mod tests {
         assert_eq!(layout(&store, "r").await, [1024, 1024, 452]);
         assert_eq!(load_cursor(&mut conn, "r").await.unwrap().unwrap(), cursor);
         drop(conn);
-        let t = store.trajectory("r", None, None, None, None).await.unwrap();
+        let t = store
+            .trajectory("r", TrajectoryQuery::default())
+            .await
+            .unwrap();
         assert_eq!(t.data, rows(0, 2500, 3));
     }
 
@@ -381,7 +385,10 @@ mod tests {
         compact_tail(&mut conn, "r", &mut cursor).await.unwrap();
         assert_eq!(layout(&store, "r").await, [1024, 1024, 1024]);
         drop(conn);
-        let t = store.trajectory("r", None, None, None, None).await.unwrap();
+        let t = store
+            .trajectory("r", TrajectoryQuery::default())
+            .await
+            .unwrap();
         assert_eq!(t.data, rows(0, 3072, 2));
     }
 

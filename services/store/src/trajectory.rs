@@ -28,6 +28,21 @@ use super::records::parse_columns_json;
 use super::samples::value_at;
 use super::{Store, StoreError};
 
+/// Which of a run's samples a fetch asks for ([`Store::trajectory`],
+/// [`Store::plan_trajectory`]); the default is all of them.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TrajectoryQuery<'a> {
+    /// Rows at or after this run time, s (from the first if `None`).
+    pub from_s: Option<f64>,
+    /// Rows at or before this run time, s (to the last if `None`).
+    pub to_s: Option<f64>,
+    /// The channels, `t_s` always first (all if `None`; order as given,
+    /// repeats ignored).
+    pub channels: Option<&'a [String]>,
+    /// At most this many rows, decimated as the module docs say.
+    pub max_points: Option<usize>,
+}
+
 /// Samples of one run: `columns` names the values of each row (`t_s`
 /// first), `data` holds the rows one after another.
 #[derive(Debug, Clone, PartialEq)]
@@ -175,11 +190,9 @@ struct ChunkMeta {
 }
 
 impl Store {
-    /// The samples of run `run_id` with `from_s ≤ t_s ≤ to_s` (either bound
-    /// optional, each widened by [`bound_slack`]), the channels named in
-    /// `channels` (all if `None`; `t_s` is always included, first; order as
-    /// given, repeats ignored), and at most `max_points` rows (module docs:
-    /// decimation).
+    /// The samples of run `run_id` that `query` asks for: `from_s ≤ t_s ≤
+    /// to_s` (either bound widened by [`bound_slack`]), its channels, and
+    /// at most its `max_points` rows.
     ///
     /// Plans the window from the chunk index, then copies the planned rows
     /// reading [`CHUNKS_PER_READ`] chunks at a time, all in one read
@@ -191,13 +204,10 @@ impl Store {
     pub async fn trajectory(
         &self,
         run_id: &str,
-        from_s: Option<f64>,
-        to_s: Option<f64>,
-        channels: Option<&[String]>,
-        max_points: Option<usize>,
+        query: TrajectoryQuery<'_>,
     ) -> Result<Trajectory, StoreError> {
         let mut tx = self.pool.begin().await?;
-        let plan = plan_on(&mut tx, run_id, from_s, to_s, channels, max_points).await?;
+        let plan = plan_on(&mut tx, run_id, query).await?;
         let t = read_on(&mut tx, &plan).await?;
         tx.rollback().await?;
         Ok(t)
@@ -210,13 +220,10 @@ impl Store {
     pub async fn plan_trajectory(
         &self,
         run_id: &str,
-        from_s: Option<f64>,
-        to_s: Option<f64>,
-        channels: Option<&[String]>,
-        max_points: Option<usize>,
+        query: TrajectoryQuery<'_>,
     ) -> Result<TrajectoryPlan, StoreError> {
         let mut tx = self.pool.begin().await?;
-        let plan = plan_on(&mut tx, run_id, from_s, to_s, channels, max_points).await?;
+        let plan = plan_on(&mut tx, run_id, query).await?;
         tx.rollback().await?;
         Ok(plan)
     }
@@ -227,11 +234,14 @@ impl Store {
 async fn plan_on(
     conn: &mut SqliteConnection,
     run_id: &str,
-    from_s: Option<f64>,
-    to_s: Option<f64>,
-    channels: Option<&[String]>,
-    max_points: Option<usize>,
+    query: TrajectoryQuery<'_>,
 ) -> Result<TrajectoryPlan, StoreError> {
+    let TrajectoryQuery {
+        from_s,
+        to_s,
+        channels,
+        max_points,
+    } = query;
     for (field, bound) in [("from", from_s), ("to", to_s)] {
         if let Some(t) = bound {
             if !t.is_finite() {
@@ -583,7 +593,10 @@ mod tests {
             .unwrap();
         assert!(chunks > 3, "{chunks} chunks");
 
-        let all = store.trajectory("r", None, None, None, None).await.unwrap();
+        let all = store
+            .trajectory("r", TrajectoryQuery::default())
+            .await
+            .unwrap();
         assert_eq!(all.columns, ["t_s", "c1", "c2", "c3", "c4"]);
         assert_eq!(all.data, rows(0, 500, 5));
         assert_eq!(
@@ -594,30 +607,62 @@ mod tests {
         // Window [2.0, 3.0] s at 20 Hz: rows 40..=60, bounds included,
         // crossing chunk boundaries.
         let w = store
-            .trajectory("r", Some(2.0), Some(3.0), None, None)
+            .trajectory(
+                "r",
+                TrajectoryQuery {
+                    from_s: Some(2.0),
+                    to_s: Some(3.0),
+                    ..Default::default()
+                },
+            )
             .await
             .unwrap();
         assert_eq!(w.data, rows(40, 21, 5));
         assert_eq!(w.total_in_window, 21);
         // Open-ended windows and windows between samples.
         let tail = store
-            .trajectory("r", Some(24.0), None, None, None)
+            .trajectory(
+                "r",
+                TrajectoryQuery {
+                    from_s: Some(24.0),
+                    ..Default::default()
+                },
+            )
             .await
             .unwrap();
         assert_eq!(tail.data, rows(480, 20, 5));
         let head = store
-            .trajectory("r", None, Some(0.12), None, None)
+            .trajectory(
+                "r",
+                TrajectoryQuery {
+                    to_s: Some(0.12),
+                    ..Default::default()
+                },
+            )
             .await
             .unwrap();
         assert_eq!(head.data, rows(0, 3, 5));
         let gap = store
-            .trajectory("r", Some(1.01), Some(1.04), None, None)
+            .trajectory(
+                "r",
+                TrajectoryQuery {
+                    from_s: Some(1.01),
+                    to_s: Some(1.04),
+                    ..Default::default()
+                },
+            )
             .await
             .unwrap();
         assert!(gap.is_empty());
         assert_eq!(gap.total_in_window, 0);
         let after = store
-            .trajectory("r", Some(100.0), None, None, None)
+            .trajectory(
+                "r",
+                TrajectoryQuery {
+                    from_s: Some(100.0),
+                    ..Default::default()
+                },
+            )
             .await
             .unwrap();
         assert!(after.is_empty());
@@ -625,7 +670,15 @@ mod tests {
         // Channels: t_s first whatever is asked, in the order asked.
         let ch: Vec<String> = vec!["c3".into(), "c1".into(), "t_s".into(), "c3".into()];
         let sel = store
-            .trajectory("r", Some(1.0), Some(1.1), Some(&ch), None)
+            .trajectory(
+                "r",
+                TrajectoryQuery {
+                    from_s: Some(1.0),
+                    to_s: Some(1.1),
+                    channels: Some(&ch),
+                    ..Default::default()
+                },
+            )
             .await
             .unwrap();
         assert_eq!(sel.columns, ["t_s", "c3", "c1"]);
@@ -634,7 +687,14 @@ mod tests {
             [1.0, 20003.0, 20001.0, 1.05, 21003.0, 21001.0, 1.1, 22003.0, 22001.0]
         );
         let only_t = store
-            .trajectory("r", None, None, Some(&[]), Some(3))
+            .trajectory(
+                "r",
+                TrajectoryQuery {
+                    channels: Some(&[]),
+                    max_points: Some(3),
+                    ..Default::default()
+                },
+            )
             .await
             .unwrap();
         assert_eq!(only_t.columns, ["t_s"]);
@@ -646,10 +706,19 @@ mod tests {
         let db = TempDb::new("traj-decimate");
         let store = Store::open(db.path()).await.unwrap();
         recorded_run(&store, "r", 1000, 3, 13).await;
-        let full = store.trajectory("r", None, None, None, None).await.unwrap();
+        let full = store
+            .trajectory("r", TrajectoryQuery::default())
+            .await
+            .unwrap();
         for m in [1usize, 2, 3, 7, 100, 999, 1000, 5000] {
             let d = store
-                .trajectory("r", None, None, None, Some(m))
+                .trajectory(
+                    "r",
+                    TrajectoryQuery {
+                        max_points: Some(m),
+                        ..Default::default()
+                    },
+                )
                 .await
                 .unwrap();
             assert_eq!(d.len(), m.min(1000), "m={m}");
@@ -663,7 +732,13 @@ mod tests {
             }
         }
         let d = store
-            .trajectory("r", None, None, None, Some(100))
+            .trajectory(
+                "r",
+                TrajectoryQuery {
+                    max_points: Some(100),
+                    ..Default::default()
+                },
+            )
             .await
             .unwrap();
         // The rows nearest j · 999/99 = j · 111/11 (never a tie): 0, 10,
@@ -677,7 +752,15 @@ mod tests {
 
         // Decimation applies to the window, not the run.
         let w = store
-            .trajectory("r", Some(10.0), Some(20.0), None, Some(21))
+            .trajectory(
+                "r",
+                TrajectoryQuery {
+                    from_s: Some(10.0),
+                    to_s: Some(20.0),
+                    max_points: Some(21),
+                    ..Default::default()
+                },
+            )
             .await
             .unwrap();
         assert_eq!(w.total_in_window, 201);
@@ -703,19 +786,40 @@ mod tests {
         writer.append_samples("r", data).unwrap();
         writer.shutdown().await.unwrap();
         let t = store
-            .trajectory("r", Some(0.009), Some(0.009), None, None)
+            .trajectory(
+                "r",
+                TrajectoryQuery {
+                    from_s: Some(0.009),
+                    to_s: Some(0.009),
+                    ..Default::default()
+                },
+            )
             .await
             .unwrap();
         assert_eq!(t.data, [9.0 * 0.001, 9.0]);
         let t = store
-            .trajectory("r", Some(0.009), Some(0.071), None, None)
+            .trajectory(
+                "r",
+                TrajectoryQuery {
+                    from_s: Some(0.009),
+                    to_s: Some(0.071),
+                    ..Default::default()
+                },
+            )
             .await
             .unwrap();
         assert_eq!(t.len(), 63, "both ends included");
         assert_eq!((t.data[1], t.data[t.data.len() - 1]), (9.0, 71.0));
         // The slack is far below a step: the neighbours stay out.
         let t = store
-            .trajectory("r", Some(0.3005), Some(0.3005), None, None)
+            .trajectory(
+                "r",
+                TrajectoryQuery {
+                    from_s: Some(0.3005),
+                    to_s: Some(0.3005),
+                    ..Default::default()
+                },
+            )
             .await
             .unwrap();
         assert!(t.is_empty());
@@ -734,21 +838,23 @@ mod tests {
             (None, Some(0.0), None, Some(1)),
             (Some(1e4), None, None, None),
         ] {
-            let plan = store
-                .plan_trajectory("r", from, to, channels, max)
-                .await
-                .unwrap();
-            let t = store
-                .trajectory("r", from, to, channels, max)
-                .await
-                .unwrap();
+            let query = TrajectoryQuery {
+                from_s: from,
+                to_s: to,
+                channels,
+                max_points: max,
+            };
+            let plan = store.plan_trajectory("r", query).await.unwrap();
+            let t = store.trajectory("r", query).await.unwrap();
             assert_eq!(plan.rows(), t.len(), "{from:?} {to:?} {max:?}");
             assert_eq!(plan.values(), t.data.len());
             assert_eq!(plan.total_in_window(), t.total_in_window);
             assert_eq!(plan.columns(), &t.columns[..]);
         }
         assert!(matches!(
-            store.plan_trajectory("nope", None, None, None, None).await,
+            store
+                .plan_trajectory("nope", TrajectoryQuery::default())
+                .await,
             Err(StoreError::NotFound { what: "run", .. })
         ));
     }
@@ -777,10 +883,20 @@ mod tests {
         let mut fetches = 0;
         let mut sizes = std::collections::BTreeSet::new();
         while !grow.is_finished() {
-            let t = store.trajectory("r", None, None, None, None).await.unwrap();
+            let t = store
+                .trajectory("r", TrajectoryQuery::default())
+                .await
+                .unwrap();
             assert_eq!(t.data, rows(0, t.len(), 3), "after {fetches} fetches");
             let w = store
-                .trajectory("r", Some(10.0), None, None, Some(50))
+                .trajectory(
+                    "r",
+                    TrajectoryQuery {
+                        from_s: Some(10.0),
+                        max_points: Some(50),
+                        ..Default::default()
+                    },
+                )
                 .await
                 .unwrap();
             assert!(w.len() <= 50);
@@ -804,7 +920,13 @@ mod tests {
         let unknown: Vec<String> = vec!["c1".into(), "sway_rad".into()];
         let (f, reason) = field(
             store
-                .trajectory("r", None, None, Some(&unknown), None)
+                .trajectory(
+                    "r",
+                    TrajectoryQuery {
+                        channels: Some(&unknown),
+                        ..Default::default()
+                    },
+                )
                 .await,
         );
         assert_eq!(f, "channels");
@@ -812,7 +934,13 @@ mod tests {
         assert_eq!(
             field(
                 store
-                    .trajectory("r", Some(f64::NAN), None, None, None)
+                    .trajectory(
+                        "r",
+                        TrajectoryQuery {
+                            from_s: Some(f64::NAN),
+                            ..Default::default()
+                        }
+                    )
                     .await
             )
             .0,
@@ -821,7 +949,13 @@ mod tests {
         assert_eq!(
             field(
                 store
-                    .trajectory("r", None, Some(f64::INFINITY), None, None)
+                    .trajectory(
+                        "r",
+                        TrajectoryQuery {
+                            to_s: Some(f64::INFINITY),
+                            ..Default::default()
+                        }
+                    )
                     .await
             )
             .0,
@@ -830,18 +964,36 @@ mod tests {
         assert_eq!(
             field(
                 store
-                    .trajectory("r", Some(2.0), Some(1.0), None, None)
+                    .trajectory(
+                        "r",
+                        TrajectoryQuery {
+                            from_s: Some(2.0),
+                            to_s: Some(1.0),
+                            ..Default::default()
+                        }
+                    )
                     .await
             )
             .0,
             "to"
         );
         assert_eq!(
-            field(store.trajectory("r", None, None, None, Some(0)).await).0,
+            field(
+                store
+                    .trajectory(
+                        "r",
+                        TrajectoryQuery {
+                            max_points: Some(0),
+                            ..Default::default()
+                        }
+                    )
+                    .await
+            )
+            .0,
             "max_points"
         );
         assert!(matches!(
-            store.trajectory("nope", None, None, None, None).await,
+            store.trajectory("nope", TrajectoryQuery::default()).await,
             Err(StoreError::NotFound { what: "run", .. })
         ));
         // A run with no samples yet: empty, not an error.
@@ -850,7 +1002,13 @@ mod tests {
             .await
             .unwrap();
         let e = store
-            .trajectory("empty", None, None, None, Some(5))
+            .trajectory(
+                "empty",
+                TrajectoryQuery {
+                    max_points: Some(5),
+                    ..Default::default()
+                },
+            )
             .await
             .unwrap();
         assert!(e.is_empty() && !e.decimated && e.total_in_window == 0);

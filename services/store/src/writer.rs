@@ -746,6 +746,7 @@ impl WriterHandle {
 #[cfg(test)]
 mod tests {
     use super::super::testing::{new_run, new_twin, rows, TempDb};
+    use super::super::TrajectoryQuery;
     use super::super::{RunFinish, RunStatus, Store, TwinState};
     use super::*;
 
@@ -782,7 +783,10 @@ mod tests {
         assert!(run.started_at_ms.is_some());
         assert_eq!(run.sample_count, 1000);
         assert_eq!(run.simulated_s, 999.0 / 20.0);
-        let t = store.trajectory("r", None, None, None, None).await.unwrap();
+        let t = store
+            .trajectory("r", TrajectoryQuery::default())
+            .await
+            .unwrap();
         assert_eq!(t.data, rows(0, 1000, 4));
         // A flush with nothing pending commits nothing.
         w.flush().await.unwrap();
@@ -882,7 +886,7 @@ mod tests {
         assert_eq!(s.appends_rejected, 5, "{:?}", w.last_error());
         assert!(w.last_error().unwrap().contains("queued"));
         let t = store
-            .trajectory("good", None, None, None, None)
+            .trajectory("good", TrajectoryQuery::default())
             .await
             .unwrap();
         assert_eq!(t.data, rows(0, 10, 3));
@@ -981,7 +985,10 @@ mod tests {
         assert!(w.last_error().unwrap().contains("no longer running"));
         let run = store.get_run("r").await.unwrap();
         assert_eq!((run.status, run.sample_count), (RunStatus::Cancelled, 4));
-        let t = store.trajectory("r", None, None, None, None).await.unwrap();
+        let t = store
+            .trajectory("r", TrajectoryQuery::default())
+            .await
+            .unwrap();
         assert_eq!(t.data, rows(0, 4, 2));
     }
 
@@ -1047,7 +1054,7 @@ mod tests {
         w.flush().await.unwrap();
         for k in 0..4 {
             let t = store
-                .trajectory(&format!("run-{k}"), None, None, None, None)
+                .trajectory(&format!("run-{k}"), TrajectoryQuery::default())
                 .await
                 .unwrap();
             assert_eq!(t.data, rows(0, 250, 5));
@@ -1081,7 +1088,7 @@ mod tests {
         sqlx::query("ROLLBACK").execute(&mut other).await.unwrap();
         w.flush().await.unwrap();
         let kept = store
-            .trajectory("kept", None, None, None, None)
+            .trajectory("kept", TrajectoryQuery::default())
             .await
             .unwrap();
         assert_eq!(kept.data, rows(0, 5, 2));
@@ -1138,7 +1145,10 @@ mod tests {
         w.append_samples("a", rows(4, 1, 2)).unwrap();
         w.append_samples("b", rows(4, 1, 2)).unwrap();
         w.flush().await.unwrap();
-        let a = store.trajectory("a", None, None, None, None).await.unwrap();
+        let a = store
+            .trajectory("a", TrajectoryQuery::default())
+            .await
+            .unwrap();
         assert_eq!(a.data, [rows(0, 2, 2), rows(4, 1, 2)].concat());
         assert_eq!(store.get_run("b").await.unwrap().sample_count, 5);
     }
@@ -1173,7 +1183,10 @@ mod tests {
         let run = store.get_run("r").await.unwrap();
         assert_eq!(run.status, RunStatus::Interrupted);
         assert_eq!(run.sample_count, 20);
-        let t = store.trajectory("r", None, None, None, None).await.unwrap();
+        let t = store
+            .trajectory("r", TrajectoryQuery::default())
+            .await
+            .unwrap();
         assert_eq!(t.data, rows(0, 20, 3));
     }
 }

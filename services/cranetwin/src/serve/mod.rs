@@ -32,7 +32,7 @@ use self::bus::{Bus, BusHandle, BusMsg};
 use self::config::{ServeArgs, ServeConfig};
 use self::registry::{LiveMessage, Registry, StoredTwin, TwinEntry};
 use self::scheduler::{RunEnded, Scheduler, Sinks};
-use cranetwin_store::{self as store, Store, TwinFilter, WriterHandle};
+use cranetwin_store::{self as store, Store, TrajectoryQuery, TwinFilter, WriterHandle};
 
 /// What every request handler sees.
 pub struct AppState {
@@ -280,7 +280,7 @@ async fn last_poses(
             continue;
         };
         let Some(twin_id) = run.twin_id else { continue };
-        match store.trajectory(run_id, None, None, None, Some(1)).await {
+        match store.trajectory(run_id, TrajectoryQuery { max_points: Some(1), ..Default::default() }).await {
             Ok(t) if !t.data.is_empty() => {
                 // Columns: t_s, then q, then q̇ (`<name>_dot`).
                 let n = t

@@ -419,10 +419,13 @@ pub async fn trajectory(
             .filter(|s| !s.is_empty())
             .collect()
     });
-    let plan = state
-        .store
-        .plan_trajectory(&id, q.from, q.to, channels.as_deref(), q.max_points)
-        .await?;
+    let query = store::TrajectoryQuery {
+        from_s: q.from,
+        to_s: q.to,
+        channels: channels.as_deref(),
+        max_points: q.max_points,
+    };
+    let plan = state.store.plan_trajectory(&id, query).await?;
     // An answer larger than the whole budget could never have its share.
     let budget = state.config.trajectory_budget_values;
     let limit = MAX_VALUES.min(budget as u64);
@@ -452,10 +455,7 @@ pub async fn trajectory(
     // inside that transaction would hold a pooled connection and the
     // run's snapshot for up to FETCH_WAIT. Planning reads the index and at
     // most the two chunks at the window's edges.
-    let t = state
-        .store
-        .trajectory(&id, q.from, q.to, channels.as_deref(), q.max_points)
-        .await?;
+    let t = state.store.trajectory(&id, query).await?;
     if csv {
         let body = streamed(move |w| {
             let _share = share;

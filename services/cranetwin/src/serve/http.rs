@@ -150,72 +150,92 @@ pub async fn serve(
             _ = stopped(&mut stop) => break,
         };
         let _ = stream.set_nodelay(true);
-        let client = clients.enter(client_of(peer.ip()), limits.max_connections_per_client);
-        let refused = client.is_none();
-        // A refused connection gives its slot back at once and waits at
-        // most `REFUSAL_READ_TIMEOUT` for its request, so that the client
-        // reads the 429 rather than a reset. Refusals in flight are few;
-        // past them a refused connection is closed unanswered. Either way a
-        // client opening connections without end takes no slot from the
-        // others.
-        let (slot, refusal) = if refused {
-            stats.refused_per_client.fetch_add(1, Ordering::Relaxed);
-            drop(slot);
-            match refusals.clone().try_acquire_owned() {
-                Ok(r) => (None, Some(r)),
-                Err(_) => continue,
+        let io = TokioIo::new(stream);
+        match clients.enter(client_of(peer.ip()), limits.max_connections_per_client) {
+            Some(client) => {
+                let app = app.clone();
+                let service = hyper::service::service_fn(move |req: Request<Incoming>| {
+                    let mut app = app.clone();
+                    async move {
+                        Ok::<_, Infallible>(
+                            app.call(req.map(Body::new))
+                                .await
+                                .unwrap_or_else(|e| match e {}),
+                        )
+                    }
+                });
+                let timeout = limits.header_read_timeout;
+                let held = (slot, client);
+                connections.spawn(drive(io, service, timeout, true, held, stop.clone()));
             }
-        } else {
-            (Some(slot), None)
-        };
-        let header_read_timeout = if refused {
-            limits.header_read_timeout.min(REFUSAL_READ_TIMEOUT)
-        } else {
-            limits.header_read_timeout
-        };
-        let max_per_client = limits.max_connections_per_client;
-        let app = app.clone();
-        let service = hyper::service::service_fn(move |req: Request<Incoming>| {
-            let mut app = app.clone();
-            async move {
-                if refused {
-                    return Ok::<_, Infallible>(
+            None => {
+                // A refused connection gives its slot back at once and
+                // waits at most `REFUSAL_READ_TIMEOUT` for its request, so
+                // that the client reads the 429 rather than a reset.
+                // Refusals in flight are few; past them a refused
+                // connection is closed unanswered. Either way a client
+                // opening connections without end takes no slot from the
+                // others.
+                stats.refused_per_client.fetch_add(1, Ordering::Relaxed);
+                drop(slot);
+                let Ok(refusal) = refusals.clone().try_acquire_owned() else {
+                    continue;
+                };
+                let max = limits.max_connections_per_client;
+                let service = hyper::service::service_fn(move |_: Request<Incoming>| async move {
+                    Ok::<_, Infallible>(
                         ApiError::TooManyConnections(format!(
-                            "this client (its address, or its IPv6 /64) holds {max_per_client} open \
+                            "this client (its address, or its IPv6 /64) holds {max} open \
                              connections, the service's max_connections_per_client: close one, \
                              or reuse it"
                         ))
                         .into_response(),
-                    );
-                }
-                Ok::<_, Infallible>(
-                    app.call(req.map(Body::new))
-                        .await
-                        .unwrap_or_else(|e| match e {}),
-                )
+                    )
+                });
+                let timeout = limits.header_read_timeout.min(REFUSAL_READ_TIMEOUT);
+                connections.spawn(drive(io, service, timeout, false, refusal, stop.clone()));
             }
-        });
-        let mut stop = stop.clone();
-        connections.spawn(async move {
-            let _held = (slot, client, refusal);
-            let conn = hyper::server::conn::http1::Builder::new()
-                .timer(TokioTimer::new())
-                .header_read_timeout(header_read_timeout)
-                .keep_alive(!refused)
-                .serve_connection(TokioIo::new(stream), service);
-            let mut conn = pin!(conn);
-            tokio::select! {
-                _ = conn.as_mut() => {}
-                _ = stopped(&mut stop) => {
-                    conn.as_mut().graceful_shutdown();
-                    let _ = conn.await;
-                }
-            }
-        });
+        }
         while connections.try_join_next().is_some() {}
     }
     drop(listener);
     while connections.join_next().await.is_some() {}
+}
+
+/// Serves one connection with `service` until it closes, or until `stop`
+/// turns true, then lets its request in flight finish. `held` (its
+/// connection slot, its client's share, or its refusal's) is released
+/// when the connection is gone.
+async fn drive<S, H>(
+    io: TokioIo<tokio::net::TcpStream>,
+    service: S,
+    header_read_timeout: Duration,
+    keep_alive: bool,
+    held: H,
+    mut stop: watch::Receiver<bool>,
+) where
+    S: hyper::service::Service<
+        Request<Incoming>,
+        Response = axum::response::Response,
+        Error = Infallible,
+    >,
+    S::Future: Send + 'static,
+    H: Send,
+{
+    let _held = held;
+    let conn = hyper::server::conn::http1::Builder::new()
+        .timer(TokioTimer::new())
+        .header_read_timeout(header_read_timeout)
+        .keep_alive(keep_alive)
+        .serve_connection(io, service);
+    let mut conn = pin!(conn);
+    tokio::select! {
+        _ = conn.as_mut() => {}
+        _ = stopped(&mut stop) => {
+            conn.as_mut().graceful_shutdown();
+            let _ = conn.await;
+        }
+    }
 }
 
 /// Resolves once `stop` is true (or its sender is gone).

@@ -1,6 +1,6 @@
 // #/ — the fleet: every twin, its sea, its state and the sway now.
 import { get, qs, liveUrl } from './api.js';
-import { h, clear, fmt, deg, swayMag, seaSummary } from './util.js';
+import { h, clear, fmt, deg, swayMag, seaSummary, KeyedRows } from './util.js';
 
 const PAGE = 50;
 const MAX_STREAMS = 4; // browsers allow ~6 HTTP/1.1 connections per host
@@ -11,7 +11,6 @@ export function fleetPage(root, ctx) {
   let timer = 0;
   let alive = true;
   const streams = new Map(); // twin id → EventSource
-  const rows = new Map(); // twin id → row parts
 
   const vessel = h('input#filter-vessel', { type: 'search', name: 'vessel', placeholder: 'any vessel', autocomplete: 'off' });
   const state = h('select#filter-state', { name: 'state' },
@@ -25,6 +24,7 @@ export function fleetPage(root, ctx) {
   state.addEventListener('change', () => { offset = 0; refresh(); });
 
   const tbody = h('tbody');
+  const rows = new KeyedRows(tbody, makeRow, updateRow); // by twin id
   const table = h('table#fleet-table.data',
     h('caption.sr-only', 'Twins'),
     h('thead', h('tr',
@@ -61,15 +61,7 @@ export function fleetPage(root, ctx) {
 
   function render(list) {
     const items = list.items || [];
-    const seen = new Set();
-    items.forEach((tw, i) => {
-      seen.add(tw.id);
-      let r = rows.get(tw.id);
-      if (!r) { r = makeRow(tw); rows.set(tw.id, r); }
-      updateRow(r, tw);
-      if (tbody.children[i] !== r.tr) tbody.insertBefore(r.tr, tbody.children[i] || null);
-    });
-    for (const [id, r] of rows) if (!seen.has(id)) { r.tr.remove(); rows.delete(id); }
+    rows.render(items);
     // live sway for running twins on this page
     for (const [id, es] of streams) {
       const tw = items.find((t) => t.id === id);

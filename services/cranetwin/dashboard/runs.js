@@ -2,7 +2,7 @@
 // transfers of every twin, those of deleted twins, and the simulations;
 // filtered by status (after a crash: `interrupted`) and kind.
 import { get, qs } from './api.js';
-import { h, clear, fmt, shortId, fmtTime } from './util.js';
+import { h, clear, fmt, shortId, fmtTime, KeyedRows } from './util.js';
 import { runLabel } from './run.js';
 
 const PAGE = 50;
@@ -56,20 +56,11 @@ export function runsPage(root, ctx, params) {
     if (alive) timer = setTimeout(refresh, 3000);
   }
 
-  // Rows are kept by run id and updated in place, so that a refresh does
-  // not take the focus from a link or reorder what the reader is on.
-  const rows = new Map();
+  // Rows are kept by run id and updated in place (KeyedRows).
+  const rows = new KeyedRows(tbody, makeRow, updateRow);
   function render(list) {
     const items = list.items || [];
-    const seen = new Set();
-    items.forEach((r, i) => {
-      seen.add(r.id);
-      let row = rows.get(r.id);
-      if (!row) { row = makeRow(r); rows.set(r.id, row); }
-      updateRow(row, r);
-      if (tbody.children[i] !== row.tr) tbody.insertBefore(row.tr, tbody.children[i] || null);
-    });
-    for (const [id, row] of rows) if (!seen.has(id)) { row.tr.remove(); rows.delete(id); }
+    rows.render(items);
     const total = list.total ?? items.length;
     summary.textContent = total ? `${offset + 1}–${offset + items.length} of ${total}` : '';
     prev.disabled = offset === 0;

@@ -138,3 +138,34 @@ export function debounce(fn, ms) {
   let t = 0;
   return (...a) => { clearTimeout(t); t = setTimeout(() => fn(...a), ms); };
 }
+
+// Table rows kept by id and updated in place, so that a refresh neither
+// takes the focus from a link nor reorders what the reader is on.
+// `make(item)` builds a row's parts ({tr, ...}); `update(parts, item)`
+// fills them. `render(items)` puts the rows in the items' order and drops
+// the rest.
+export class KeyedRows {
+  constructor(tbody, make, update) {
+    this.tbody = tbody;
+    this.make = make;
+    this.update = update;
+    this.rows = new Map();
+  }
+
+  get(id) {
+    return this.rows.get(id);
+  }
+
+  render(items) {
+    const seen = new Set();
+    items.forEach((item, i) => {
+      seen.add(item.id);
+      let row = this.rows.get(item.id);
+      if (!row) { row = this.make(item); this.rows.set(item.id, row); }
+      this.update(row, item);
+      const at = this.tbody.children[i];
+      if (at !== row.tr) this.tbody.insertBefore(row.tr, at || null);
+    });
+    for (const [id, row] of this.rows) if (!seen.has(id)) { row.tr.remove(); this.rows.delete(id); }
+  }
+}

@@ -156,13 +156,7 @@ pub async fn trajectory_bench(
     for _ in 0..repeats {
         let t0 = Instant::now();
         let d = store
-            .trajectory(
-                "bench",
-                TrajectoryQuery {
-                    max_points: Some(max_points),
-                    ..Default::default()
-                },
-            )
+            .trajectory("bench", TrajectoryQuery::all().max_points(max_points))
             .await?;
         decimated.push(t0.elapsed().as_secs_f64());
         decimated_points = d.len();
@@ -172,9 +166,7 @@ pub async fn trajectory_bench(
     let mut csv_bytes = 0;
     for _ in 0..repeats {
         let t0 = Instant::now();
-        let t = store
-            .trajectory("bench", TrajectoryQuery::default())
-            .await?;
+        let t = store.trajectory("bench", TrajectoryQuery::all()).await?;
         full.push(t0.elapsed().as_secs_f64());
         let mut csv = Vec::new();
         t.write_csv(&mut csv)

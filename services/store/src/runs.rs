@@ -409,7 +409,7 @@ mod tests {
         ));
         // The other run and the twin are untouched.
         let t = store
-            .trajectory("kept", TrajectoryQuery::default())
+            .trajectory("kept", TrajectoryQuery::all())
             .await
             .unwrap();
         assert_eq!(t.data, super::super::testing::rows(0, 500, 4));

@@ -351,10 +351,7 @@ mod tests {
         assert_eq!(layout(&store, "r").await, [1024, 1024, 452]);
         assert_eq!(load_cursor(&mut conn, "r").await.unwrap().unwrap(), cursor);
         drop(conn);
-        let t = store
-            .trajectory("r", TrajectoryQuery::default())
-            .await
-            .unwrap();
+        let t = store.trajectory("r", TrajectoryQuery::all()).await.unwrap();
         assert_eq!(t.data, rows(0, 2500, 3));
     }
 
@@ -385,10 +382,7 @@ mod tests {
         compact_tail(&mut conn, "r", &mut cursor).await.unwrap();
         assert_eq!(layout(&store, "r").await, [1024, 1024, 1024]);
         drop(conn);
-        let t = store
-            .trajectory("r", TrajectoryQuery::default())
-            .await
-            .unwrap();
+        let t = store.trajectory("r", TrajectoryQuery::all()).await.unwrap();
         assert_eq!(t.data, rows(0, 3072, 2));
     }
 

@@ -43,6 +43,45 @@ pub struct TrajectoryQuery<'a> {
     pub max_points: Option<usize>,
 }
 
+impl<'a> TrajectoryQuery<'a> {
+    /// Every row and channel of the run.
+    pub fn all() -> Self {
+        Self::default()
+    }
+
+    /// Rows at or after `t` s.
+    pub fn from_s(self, t: f64) -> Self {
+        Self {
+            from_s: Some(t),
+            ..self
+        }
+    }
+
+    /// Rows at or before `t` s.
+    pub fn to_s(self, t: f64) -> Self {
+        Self {
+            to_s: Some(t),
+            ..self
+        }
+    }
+
+    /// Only these channels (and `t_s`).
+    pub fn channels(self, channels: &'a [String]) -> Self {
+        Self {
+            channels: Some(channels),
+            ..self
+        }
+    }
+
+    /// At most `n` rows.
+    pub fn max_points(self, n: usize) -> Self {
+        Self {
+            max_points: Some(n),
+            ..self
+        }
+    }
+}
+
 /// Samples of one run: `columns` names the values of each row (`t_s`
 /// first), `data` holds the rows one after another.
 #[derive(Debug, Clone, PartialEq)]
@@ -593,10 +632,7 @@ mod tests {
             .unwrap();
         assert!(chunks > 3, "{chunks} chunks");
 
-        let all = store
-            .trajectory("r", TrajectoryQuery::default())
-            .await
-            .unwrap();
+        let all = store.trajectory("r", TrajectoryQuery::all()).await.unwrap();
         assert_eq!(all.columns, ["t_s", "c1", "c2", "c3", "c4"]);
         assert_eq!(all.data, rows(0, 500, 5));
         assert_eq!(
@@ -607,62 +643,30 @@ mod tests {
         // Window [2.0, 3.0] s at 20 Hz: rows 40..=60, bounds included,
         // crossing chunk boundaries.
         let w = store
-            .trajectory(
-                "r",
-                TrajectoryQuery {
-                    from_s: Some(2.0),
-                    to_s: Some(3.0),
-                    ..Default::default()
-                },
-            )
+            .trajectory("r", TrajectoryQuery::all().from_s(2.0).to_s(3.0))
             .await
             .unwrap();
         assert_eq!(w.data, rows(40, 21, 5));
         assert_eq!(w.total_in_window, 21);
         // Open-ended windows and windows between samples.
         let tail = store
-            .trajectory(
-                "r",
-                TrajectoryQuery {
-                    from_s: Some(24.0),
-                    ..Default::default()
-                },
-            )
+            .trajectory("r", TrajectoryQuery::all().from_s(24.0))
             .await
             .unwrap();
         assert_eq!(tail.data, rows(480, 20, 5));
         let head = store
-            .trajectory(
-                "r",
-                TrajectoryQuery {
-                    to_s: Some(0.12),
-                    ..Default::default()
-                },
-            )
+            .trajectory("r", TrajectoryQuery::all().to_s(0.12))
             .await
             .unwrap();
         assert_eq!(head.data, rows(0, 3, 5));
         let gap = store
-            .trajectory(
-                "r",
-                TrajectoryQuery {
-                    from_s: Some(1.01),
-                    to_s: Some(1.04),
-                    ..Default::default()
-                },
-            )
+            .trajectory("r", TrajectoryQuery::all().from_s(1.01).to_s(1.04))
             .await
             .unwrap();
         assert!(gap.is_empty());
         assert_eq!(gap.total_in_window, 0);
         let after = store
-            .trajectory(
-                "r",
-                TrajectoryQuery {
-                    from_s: Some(100.0),
-                    ..Default::default()
-                },
-            )
+            .trajectory("r", TrajectoryQuery::all().from_s(100.0))
             .await
             .unwrap();
         assert!(after.is_empty());
@@ -672,12 +676,7 @@ mod tests {
         let sel = store
             .trajectory(
                 "r",
-                TrajectoryQuery {
-                    from_s: Some(1.0),
-                    to_s: Some(1.1),
-                    channels: Some(&ch),
-                    ..Default::default()
-                },
+                TrajectoryQuery::all().from_s(1.0).to_s(1.1).channels(&ch),
             )
             .await
             .unwrap();
@@ -687,14 +686,7 @@ mod tests {
             [1.0, 20003.0, 20001.0, 1.05, 21003.0, 21001.0, 1.1, 22003.0, 22001.0]
         );
         let only_t = store
-            .trajectory(
-                "r",
-                TrajectoryQuery {
-                    channels: Some(&[]),
-                    max_points: Some(3),
-                    ..Default::default()
-                },
-            )
+            .trajectory("r", TrajectoryQuery::all().channels(&[]).max_points(3))
             .await
             .unwrap();
         assert_eq!(only_t.columns, ["t_s"]);
@@ -706,19 +698,10 @@ mod tests {
         let db = TempDb::new("traj-decimate");
         let store = Store::open(db.path()).await.unwrap();
         recorded_run(&store, "r", 1000, 3, 13).await;
-        let full = store
-            .trajectory("r", TrajectoryQuery::default())
-            .await
-            .unwrap();
+        let full = store.trajectory("r", TrajectoryQuery::all()).await.unwrap();
         for m in [1usize, 2, 3, 7, 100, 999, 1000, 5000] {
             let d = store
-                .trajectory(
-                    "r",
-                    TrajectoryQuery {
-                        max_points: Some(m),
-                        ..Default::default()
-                    },
-                )
+                .trajectory("r", TrajectoryQuery::all().max_points(m))
                 .await
                 .unwrap();
             assert_eq!(d.len(), m.min(1000), "m={m}");
@@ -732,13 +715,7 @@ mod tests {
             }
         }
         let d = store
-            .trajectory(
-                "r",
-                TrajectoryQuery {
-                    max_points: Some(100),
-                    ..Default::default()
-                },
-            )
+            .trajectory("r", TrajectoryQuery::all().max_points(100))
             .await
             .unwrap();
         // The rows nearest j · 999/99 = j · 111/11 (never a tie): 0, 10,
@@ -754,12 +731,10 @@ mod tests {
         let w = store
             .trajectory(
                 "r",
-                TrajectoryQuery {
-                    from_s: Some(10.0),
-                    to_s: Some(20.0),
-                    max_points: Some(21),
-                    ..Default::default()
-                },
+                TrajectoryQuery::all()
+                    .from_s(10.0)
+                    .to_s(20.0)
+                    .max_points(21),
             )
             .await
             .unwrap();
@@ -786,40 +761,19 @@ mod tests {
         writer.append_samples("r", data).unwrap();
         writer.shutdown().await.unwrap();
         let t = store
-            .trajectory(
-                "r",
-                TrajectoryQuery {
-                    from_s: Some(0.009),
-                    to_s: Some(0.009),
-                    ..Default::default()
-                },
-            )
+            .trajectory("r", TrajectoryQuery::all().from_s(0.009).to_s(0.009))
             .await
             .unwrap();
         assert_eq!(t.data, [9.0 * 0.001, 9.0]);
         let t = store
-            .trajectory(
-                "r",
-                TrajectoryQuery {
-                    from_s: Some(0.009),
-                    to_s: Some(0.071),
-                    ..Default::default()
-                },
-            )
+            .trajectory("r", TrajectoryQuery::all().from_s(0.009).to_s(0.071))
             .await
             .unwrap();
         assert_eq!(t.len(), 63, "both ends included");
         assert_eq!((t.data[1], t.data[t.data.len() - 1]), (9.0, 71.0));
         // The slack is far below a step: the neighbours stay out.
         let t = store
-            .trajectory(
-                "r",
-                TrajectoryQuery {
-                    from_s: Some(0.3005),
-                    to_s: Some(0.3005),
-                    ..Default::default()
-                },
-            )
+            .trajectory("r", TrajectoryQuery::all().from_s(0.3005).to_s(0.3005))
             .await
             .unwrap();
         assert!(t.is_empty());
@@ -852,9 +806,7 @@ mod tests {
             assert_eq!(plan.columns(), &t.columns[..]);
         }
         assert!(matches!(
-            store
-                .plan_trajectory("nope", TrajectoryQuery::default())
-                .await,
+            store.plan_trajectory("nope", TrajectoryQuery::all()).await,
             Err(StoreError::NotFound { what: "run", .. })
         ));
     }
@@ -883,20 +835,10 @@ mod tests {
         let mut fetches = 0;
         let mut sizes = std::collections::BTreeSet::new();
         while !grow.is_finished() {
-            let t = store
-                .trajectory("r", TrajectoryQuery::default())
-                .await
-                .unwrap();
+            let t = store.trajectory("r", TrajectoryQuery::all()).await.unwrap();
             assert_eq!(t.data, rows(0, t.len(), 3), "after {fetches} fetches");
             let w = store
-                .trajectory(
-                    "r",
-                    TrajectoryQuery {
-                        from_s: Some(10.0),
-                        max_points: Some(50),
-                        ..Default::default()
-                    },
-                )
+                .trajectory("r", TrajectoryQuery::all().from_s(10.0).max_points(50))
                 .await
                 .unwrap();
             assert!(w.len() <= 50);
@@ -920,13 +862,7 @@ mod tests {
         let unknown: Vec<String> = vec!["c1".into(), "sway_rad".into()];
         let (f, reason) = field(
             store
-                .trajectory(
-                    "r",
-                    TrajectoryQuery {
-                        channels: Some(&unknown),
-                        ..Default::default()
-                    },
-                )
+                .trajectory("r", TrajectoryQuery::all().channels(&unknown))
                 .await,
         );
         assert_eq!(f, "channels");
@@ -934,13 +870,7 @@ mod tests {
         assert_eq!(
             field(
                 store
-                    .trajectory(
-                        "r",
-                        TrajectoryQuery {
-                            from_s: Some(f64::NAN),
-                            ..Default::default()
-                        }
-                    )
+                    .trajectory("r", TrajectoryQuery::all().from_s(f64::NAN))
                     .await
             )
             .0,
@@ -949,13 +879,7 @@ mod tests {
         assert_eq!(
             field(
                 store
-                    .trajectory(
-                        "r",
-                        TrajectoryQuery {
-                            to_s: Some(f64::INFINITY),
-                            ..Default::default()
-                        }
-                    )
+                    .trajectory("r", TrajectoryQuery::all().to_s(f64::INFINITY))
                     .await
             )
             .0,
@@ -964,14 +888,7 @@ mod tests {
         assert_eq!(
             field(
                 store
-                    .trajectory(
-                        "r",
-                        TrajectoryQuery {
-                            from_s: Some(2.0),
-                            to_s: Some(1.0),
-                            ..Default::default()
-                        }
-                    )
+                    .trajectory("r", TrajectoryQuery::all().from_s(2.0).to_s(1.0))
                     .await
             )
             .0,
@@ -980,20 +897,14 @@ mod tests {
         assert_eq!(
             field(
                 store
-                    .trajectory(
-                        "r",
-                        TrajectoryQuery {
-                            max_points: Some(0),
-                            ..Default::default()
-                        }
-                    )
+                    .trajectory("r", TrajectoryQuery::all().max_points(0))
                     .await
             )
             .0,
             "max_points"
         );
         assert!(matches!(
-            store.trajectory("nope", TrajectoryQuery::default()).await,
+            store.trajectory("nope", TrajectoryQuery::all()).await,
             Err(StoreError::NotFound { what: "run", .. })
         ));
         // A run with no samples yet: empty, not an error.
@@ -1002,13 +913,7 @@ mod tests {
             .await
             .unwrap();
         let e = store
-            .trajectory(
-                "empty",
-                TrajectoryQuery {
-                    max_points: Some(5),
-                    ..Default::default()
-                },
-            )
+            .trajectory("empty", TrajectoryQuery::all().max_points(5))
             .await
             .unwrap();
         assert!(e.is_empty() && !e.decimated && e.total_in_window == 0);

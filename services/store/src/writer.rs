@@ -783,10 +783,7 @@ mod tests {
         assert!(run.started_at_ms.is_some());
         assert_eq!(run.sample_count, 1000);
         assert_eq!(run.simulated_s, 999.0 / 20.0);
-        let t = store
-            .trajectory("r", TrajectoryQuery::default())
-            .await
-            .unwrap();
+        let t = store.trajectory("r", TrajectoryQuery::all()).await.unwrap();
         assert_eq!(t.data, rows(0, 1000, 4));
         // A flush with nothing pending commits nothing.
         w.flush().await.unwrap();
@@ -886,7 +883,7 @@ mod tests {
         assert_eq!(s.appends_rejected, 5, "{:?}", w.last_error());
         assert!(w.last_error().unwrap().contains("queued"));
         let t = store
-            .trajectory("good", TrajectoryQuery::default())
+            .trajectory("good", TrajectoryQuery::all())
             .await
             .unwrap();
         assert_eq!(t.data, rows(0, 10, 3));
@@ -985,10 +982,7 @@ mod tests {
         assert!(w.last_error().unwrap().contains("no longer running"));
         let run = store.get_run("r").await.unwrap();
         assert_eq!((run.status, run.sample_count), (RunStatus::Cancelled, 4));
-        let t = store
-            .trajectory("r", TrajectoryQuery::default())
-            .await
-            .unwrap();
+        let t = store.trajectory("r", TrajectoryQuery::all()).await.unwrap();
         assert_eq!(t.data, rows(0, 4, 2));
     }
 
@@ -1054,7 +1048,7 @@ mod tests {
         w.flush().await.unwrap();
         for k in 0..4 {
             let t = store
-                .trajectory(&format!("run-{k}"), TrajectoryQuery::default())
+                .trajectory(&format!("run-{k}"), TrajectoryQuery::all())
                 .await
                 .unwrap();
             assert_eq!(t.data, rows(0, 250, 5));
@@ -1088,7 +1082,7 @@ mod tests {
         sqlx::query("ROLLBACK").execute(&mut other).await.unwrap();
         w.flush().await.unwrap();
         let kept = store
-            .trajectory("kept", TrajectoryQuery::default())
+            .trajectory("kept", TrajectoryQuery::all())
             .await
             .unwrap();
         assert_eq!(kept.data, rows(0, 5, 2));
@@ -1145,10 +1139,7 @@ mod tests {
         w.append_samples("a", rows(4, 1, 2)).unwrap();
         w.append_samples("b", rows(4, 1, 2)).unwrap();
         w.flush().await.unwrap();
-        let a = store
-            .trajectory("a", TrajectoryQuery::default())
-            .await
-            .unwrap();
+        let a = store.trajectory("a", TrajectoryQuery::all()).await.unwrap();
         assert_eq!(a.data, [rows(0, 2, 2), rows(4, 1, 2)].concat());
         assert_eq!(store.get_run("b").await.unwrap().sample_count, 5);
     }
@@ -1183,10 +1174,7 @@ mod tests {
         let run = store.get_run("r").await.unwrap();
         assert_eq!(run.status, RunStatus::Interrupted);
         assert_eq!(run.sample_count, 20);
-        let t = store
-            .trajectory("r", TrajectoryQuery::default())
-            .await
-            .unwrap();
+        let t = store.trajectory("r", TrajectoryQuery::all()).await.unwrap();
         assert_eq!(t.data, rows(0, 20, 3));
     }
 }

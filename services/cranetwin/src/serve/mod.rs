@@ -280,7 +280,7 @@ async fn last_poses(
             continue;
         };
         let Some(twin_id) = run.twin_id else { continue };
-        match store.trajectory(run_id, TrajectoryQuery { max_points: Some(1), ..Default::default() }).await {
+        match store.trajectory(run_id, TrajectoryQuery::all().max_points(1)).await {
             Ok(t) if !t.data.is_empty() => {
                 // Columns: t_s, then q, then q̇ (`<name>_dot`).
                 let n = t

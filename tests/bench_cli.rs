@@ -149,4 +149,18 @@ fn bench_service_reports_a_small_count() {
         assert!(point[key].as_f64().unwrap() > 0.0, "{key}: {r}");
     }
     assert!(point["keeps_real_time"].is_boolean(), "{r}");
+    // Fresh is keeping real time with no twin more than one telemetry
+    // period (50 ms) behind between its batches.
+    let stale = point["steady_max_staleness_s"].as_f64().unwrap();
+    assert_eq!(
+        point["fresh_keeps_real_time"].as_bool().unwrap(),
+        point["keeps_real_time"].as_bool().unwrap() && stale <= 0.05,
+        "{r}"
+    );
+    let fresh = r["largest_twins_fresh"].as_u64();
+    assert_eq!(
+        fresh.is_some(),
+        point["fresh_keeps_real_time"] == true,
+        "{r}"
+    );
 }

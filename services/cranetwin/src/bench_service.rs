@@ -25,6 +25,12 @@
 //! batches ended within one control period of the wall clock (a platform
 //! gap costs about one late batch; an overloaded worker makes every batch
 //! late); the largest lag is reported beside the probe's largest gap.
+//! Both read a twin's lag at the end of its batch, when it has caught up.
+//! `fresh_keeps_real_time` asks as well that no twin waited longer than one
+//! telemetry period for its worker (`STALENESS_LIMIT_S`): near saturation a
+//! stall of the host puts every twin of a worker behind, and the backlog
+//! drains at 1 − load, so twins can be seconds behind between batches
+//! while almost every batch still ends on time (BENCHMARKS.md).
 //!
 //! A second probe (`physics_only`) steps the same scenario in this process
 //! on every core with nothing else running: the twins the physics and
@@ -78,6 +84,12 @@ pub struct CapacityPoint {
     pub keeps_real_time: bool,
     /// No run faulted, and no steady batch was late.
     pub strict_keeps_real_time: bool,
+    /// [`Self::keeps_real_time`], and no twin in the steady window waited
+    /// longer than [`STALENESS_LIMIT_S`] for its worker: the lag between
+    /// batches, which the late batches do not see (a worker that falls
+    /// behind after a stall of the host catches each twin up within its
+    /// batch, so its batches end on time while its twins wait seconds).
+    pub fresh_keeps_real_time: bool,
     /// Mean CPU over the run, in cores (2 = both cores of this machine).
     pub cpu_cores: f64,
     pub rss_mib: f64,
@@ -96,6 +108,14 @@ pub struct CapacityPoint {
 
 /// The share of late batches a count that keeps real time may have.
 pub const LATE_FRACTION_LIMIT: f64 = 1e-3;
+
+/// The longest a twin may wait for its worker in a count that keeps real
+/// time and fresh state, s: one period of the default 20 Hz telemetry. A
+/// twin further behind publishes its state later than a subscriber's next
+/// sample is due, and notices a live feed gone silent that much late. The
+/// staleness is the service's gauge (the longest wait in each second),
+/// read once a second, so a second the bench's reading skips goes unseen.
+pub const STALENESS_LIMIT_S: f64 = 0.05;
 
 /// What the platform does to a thread that never sleeps.
 #[derive(Debug, Serialize)]
@@ -595,6 +615,10 @@ pub fn capacity(
             strict_keeps_real_time: faulted == 0
                 && steady_batches > 0
                 && steady_lag <= control_period_s,
+            fresh_keeps_real_time: faulted == 0
+                && steady_batches > 0
+                && late_fraction <= LATE_FRACTION_LIMIT
+                && steady_stale <= STALENESS_LIMIT_S,
             cpu_cores: (cpu1 - cpu0) / wall,
             rss_mib: rss,
             steps_per_s: steps / wall,

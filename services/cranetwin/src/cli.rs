@@ -308,6 +308,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 "physics_paced": paced,
                 "largest_twins_keeping_real_time": largest(|p| p.keeps_real_time),
                 "largest_twins_strict": largest(|p| p.strict_keeps_real_time),
+                "largest_twins_fresh": largest(|p| p.fresh_keeps_real_time),
                 "counts": points,
             });
             writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;

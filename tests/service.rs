@@ -2138,18 +2138,26 @@ fn a_killed_service_marks_its_run_interrupted_and_keeps_its_samples() {
         (Some(2), vec![quick.clone()]),
         "{mine}"
     );
+    assert_eq!(mine["items"][0]["twin_deleted"], false, "{mine}");
     assert_eq!(svc.delete(&format!("/api/v1/twins/{twin}")).status, 204);
+    // The deleted twin's runs still name it, say it is gone, and are found
+    // by its id.
     let orphans = svc.get("/api/v1/runs?status=interrupted").json();
     assert_eq!(ids(&orphans), [quick.clone(), run.clone()], "{orphans}");
-    assert!(
-        orphans["items"][0]
-            .get("twin_id")
-            .is_none_or(|t| t.is_null()),
-        "{orphans}"
-    );
+    for r in orphans["items"].as_array().unwrap() {
+        assert_eq!(
+            (&r["twin_id"], &r["twin_deleted"]),
+            (&json!(twin), &json!(true)),
+            "{orphans}"
+        );
+    }
+    let found = svc.get(&format!("/api/v1/runs?twin_id={twin}")).json();
+    assert_eq!(found["total"], 2, "{found}");
+    let doc = svc.get(&format!("/api/v1/runs/{quick}")).json();
     assert_eq!(
-        svc.get(&format!("/api/v1/runs?twin_id={twin}")).json()["total"],
-        0
+        (&doc["twin_id"], &doc["twin_deleted"]),
+        (&json!(twin), &json!(true)),
+        "{doc}"
     );
     for (query, field) in [
         ("kind=flying", "kind"),

@@ -604,8 +604,15 @@ impl RunStatus {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Run {
     pub id: String,
+    /// The twin a transfer ran on, kept after the twin is deleted (absent
+    /// for a simulation, and for a transfer whose twin was deleted before
+    /// the store kept the id: version 3 of its schema).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub twin_id: Option<String>,
+    /// The transfer's twin has been deleted: `twin_id` names a twin that is
+    /// gone (a twin created since under the id is another twin).
+    #[serde(default)]
+    pub twin_deleted: bool,
     /// `transfer` or `simulation`.
     pub kind: String,
     pub status: RunStatus,

@@ -779,6 +779,18 @@ def test(page, base, art):
     expect(page.locator(f'table#fleet-table tr[data-twin-id="{mru_id}"]'), "the deleted twin's fleet row").to_have_count(0)
     no_error_box(page, "fleet after a twin's delete")
 
+    # A deleted twin's run stays, naming its twin without a link (a twin
+    # created since under the id would be another twin).
+    examples = page.request.get(f"{base}/api/v1/openapi.json").json()["components"]["schemas"]
+    created = page.request.post(f"{base}/api/v1/twins", data={**examples["TwinCreate"]["example"], "name": "short-lived"})
+    check(created.status == 201, f"POST /twins: HTTP {created.status} {created.text()}")
+    gone_id = created.json()["id"]
+    started = page.request.post(f"{base}/api/v1/twins/{gone_id}/transfers", data=examples["TransferRequest"]["example"])
+    check(started.status == 202, f"POST transfers: HTTP {started.status} {started.text()}")
+    gone_run = started.json()["run_id"]
+    wait_run_finished_api(page, base, gone_run)
+    check(page.request.delete(f"{base}/api/v1/twins/{gone_id}").status == 204, f"twin {gone_id} was not deleted")
+
     # Every run, across twins, with its filters.
     log("12. the runs page and its filters")
     page.locator("a#nav-runs").click()
@@ -788,6 +800,9 @@ def test(page, base, art):
     expect(listed.locator("td.status"), "its td.status").to_have_text(re.compile(r"^\s*finished\s*$"))
     expect(listed.locator(f'td.twin a[href="#/twins/{twin_id}"]'), "its twin link").to_have_count(1)
     expect(page.locator(f'table#runs-table tr[data-run-id="{run3}"]'), "the deleted run's row").to_have_count(0)
+    orphan = page.locator(f'table#runs-table tr[data-run-id="{gone_run}"] td.twin')
+    expect(orphan, "a deleted twin's run names its twin").to_have_text(re.compile(r"\(deleted\)\s*$"))
+    expect(orphan.locator("a"), "a deleted twin's run links to no twin").to_have_count(0)
     page.locator("select#runs-status").select_option("interrupted")
     expect(listed, 'select#runs-status "interrupted" hides a finished run').to_be_hidden()
     expect(page.get_by_text("No runs match."), "the empty note").to_be_visible()

@@ -64,7 +64,7 @@ export function runPage(root, ctx, id) {
     remove.disabled = true;
     try {
       await del(`/runs/${enc}`);
-      ctx.go(run && run.twin_id ? `#/twins/${encodeURIComponent(run.twin_id)}` : '#/');
+      ctx.go(run && run.twin_id && !run.twin_deleted ? `#/twins/${encodeURIComponent(run.twin_id)}` : '#/');
     } catch (e) { ctx.showError(`Delete: ${e.message}`); remove.disabled = false; }
   } });
   const twinLink = h('span');
@@ -116,7 +116,8 @@ export function runPage(root, ctx, id) {
       h('dt', 'Ended'), h('dd', fmtTime(r.finished_at)),
       h('dt', 'Id'), h('dd.mono', r.id));
     clear(twinLink);
-    if (r.twin_id) twinLink.append(h('a', { href: `#/twins/${encodeURIComponent(r.twin_id)}`, text: '← Twin' }));
+    if (r.twin_id && !r.twin_deleted) twinLink.append(h('a', { href: `#/twins/${encodeURIComponent(r.twin_id)}`, text: '← Twin' }));
+    else if (r.twin_deleted) twinLink.append(h('span.muted', { text: r.twin_id ? `Twin ${shortId(r.twin_id)} deleted` : 'Twin deleted' }));
     fault.hidden = !r.fault_reason;
     fault.textContent = r.fault_reason ? `Fault: ${r.fault_reason}` : '';
     renderMetrics(metricsTable, r.metrics);

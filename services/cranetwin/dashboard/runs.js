@@ -82,11 +82,16 @@ export function runsPage(root, ctx, params) {
   function updateRow(row, r) {
     row.link.textContent = runLabel(r);
     row.kind.textContent = r.kind;
-    if (row.twinId !== r.twin_id || !row.twin.firstChild) {
-      row.twinId = r.twin_id;
-      clear(row.twin).append(r.twin_id
-        ? h('a', { href: `#/twins/${encodeURIComponent(r.twin_id)}`, text: shortId(r.twin_id) })
-        : (r.kind === 'transfer' ? 'deleted' : '—'));
+    // A deleted twin's runs still name it, without a link: a twin created
+    // since under the id is another twin.
+    const twinKey = `${r.twin_id}/${r.twin_deleted}`;
+    if (row.twinKey !== twinKey || !row.twin.firstChild) {
+      row.twinKey = twinKey;
+      clear(row.twin).append(r.twin_deleted
+        ? (r.twin_id ? `${shortId(r.twin_id)} (deleted)` : 'deleted')
+        : r.twin_id
+          ? h('a', { href: `#/twins/${encodeURIComponent(r.twin_id)}`, text: shortId(r.twin_id) })
+          : '—');
     }
     row.status.textContent = r.status;
     row.status.className = `status status-${r.status}`;

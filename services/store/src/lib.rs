@@ -24,9 +24,10 @@
 //!   same type on SQLite and PostgreSQL, ordering and arithmetic without
 //!   date functions (which differ between the two), no parsing.
 //!   [`rfc3339_utc`] formats them for the API.
-//! - Deleting a twin keeps its runs (and samples) with `twin_id` NULL:
-//!   each run holds the snapshot of its configuration, so it remains a
-//!   complete record. A twin that is running or has a queued or running
+//! - Deleting a twin keeps its runs (and samples), still naming the twin
+//!   (`ran_on_twin_id`; the foreign key `twin_id` goes NULL, which marks
+//!   them `twin_deleted`): each run holds the snapshot of its
+//!   configuration, so it remains a complete record, found by twin id. A twin that is running or has a queued or running
 //!   run cannot be deleted (`Conflict`).
 //! - Samples are stored in chunks of rows, see `samples.rs` for the layout
 //!   and the figures behind it.
@@ -189,6 +190,56 @@ mod tests {
             .unwrap();
         assert_eq!(again, applied);
         assert_eq!(store.get_twin("t1").await.unwrap().vessel, "mv-a");
+    }
+
+    /// A file of version 2 (before runs kept their twin's id): the upgrade
+    /// gives each run the id of its twin, and a run whose twin was deleted
+    /// before it stays without one, marked so.
+    #[tokio::test]
+    async fn upgrading_from_version_2_names_the_twin_of_each_run() {
+        let db = TempDb::new("upgrade-v2");
+        let v2 = db.path().with_file_name("migrations-v2");
+        std::fs::create_dir_all(&v2).unwrap();
+        let all = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../migrations");
+        for f in ["0001_twins_runs_samples.sql", "0002_feed_inputs.sql"] {
+            std::fs::copy(all.join(f), v2.join(f)).unwrap();
+        }
+        let options = SqliteConnectOptions::new()
+            .filename(db.path())
+            .create_if_missing(true)
+            .foreign_keys(true);
+        let pool = SqlitePoolOptions::new()
+            .connect_with(options)
+            .await
+            .unwrap();
+        sqlx::migrate::Migrator::new(v2.as_path())
+            .await
+            .unwrap()
+            .run(&pool)
+            .await
+            .unwrap();
+        sqlx::raw_sql(
+            "INSERT INTO twins (id, name, vessel, spec_json, state, created_at, updated_at) \
+             VALUES ('c1', 'one', 'mv', '{}', 'idle', 1, 1), ('c2', 'two', 'mv', '{}', 'idle', 1, 1); \
+             INSERT INTO runs (id, twin_id, kind, config_json, seed, columns_json, status, created_at) \
+             VALUES ('r1', 'c1', 'transfer', '{}', 0, '[\"t_s\"]', 'finished', 2), \
+                    ('r2', 'c2', 'transfer', '{}', 0, '[\"t_s\"]', 'finished', 3); \
+             DELETE FROM twins WHERE id = 'c2';",
+        )
+        .execute(&pool)
+        .await
+        .unwrap();
+        pool.close().await;
+
+        let store = Store::open(db.path()).await.unwrap();
+        let twin_of = |r: RunRecord| (r.twin_id, r.twin_deleted);
+        let r1 = store.get_run("r1").await.unwrap();
+        assert_eq!(twin_of(r1), (Some("c1".to_owned()), false));
+        let r2 = store.get_run("r2").await.unwrap();
+        assert_eq!(twin_of(r2), (None, true));
+        store.delete_twin("c1").await.unwrap();
+        let r1 = store.get_run("r1").await.unwrap();
+        assert_eq!(twin_of(r1), (Some("c1".to_owned()), true));
     }
 
     #[tokio::test]

@@ -169,11 +169,17 @@ impl Default for TwinFilter {
 /// A run, as stored. `config_json` is a snapshot of everything needed to
 /// repeat it (twin spec, scenario, planner, pace); with `seed` the run is
 /// bit-for-bit repeatable, and it stays meaningful after its twin is
-/// deleted (then `twin_id` becomes `None`).
+/// deleted.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunRecord {
     pub id: String,
+    /// The twin the run ran on, kept after the twin is deleted; `None` for
+    /// a simulation, and for a transfer whose twin was deleted before the
+    /// store kept the id (migration 0003).
     pub twin_id: Option<String>,
+    /// A transfer whose twin has been deleted (a twin created later under
+    /// the same id is another twin).
+    pub twin_deleted: bool,
     pub kind: RunKind,
     pub config_json: String,
     pub seed: u64,
@@ -220,7 +226,11 @@ pub struct RunFinish {
 /// then id).
 #[derive(Debug, Clone)]
 pub struct RunFilter {
+    /// Only the runs of the twin that has this id now.
     pub twin_id: Option<String>,
+    /// Only the runs made on a twin of this id, the twin deleted or not
+    /// (and a twin created since under the id).
+    pub ran_on_twin_id: Option<String>,
     pub status: Option<RunStatus>,
     pub kind: Option<RunKind>,
     pub limit: u32,
@@ -231,6 +241,7 @@ impl Default for RunFilter {
     fn default() -> Self {
         RunFilter {
             twin_id: None,
+            ran_on_twin_id: None,
             status: None,
             kind: None,
             limit: 100,
@@ -278,6 +289,7 @@ impl TryFrom<TwinRow> for TwinRecord {
 pub(crate) struct RunRow {
     id: String,
     twin_id: Option<String>,
+    twin_deleted: bool,
     kind: String,
     config_json: String,
     seed: i64,
@@ -292,9 +304,13 @@ pub(crate) struct RunRow {
     simulated_s: f64,
 }
 
-/// The column list matching [`RunRow`], for `SELECT` and `RETURNING`.
-pub(crate) const RUN_COLUMNS: &str = "id, twin_id, kind, config_json, seed, columns_json, \
-     status, fault_reason, created_at, started_at, finished_at, metrics_json, \
+/// The column list matching [`RunRow`], for `SELECT` and `RETURNING`. The
+/// run names the twin it ran on (`ran_on_twin_id`, never cleared); the
+/// foreign key `twin_id`, set to NULL when the twin is deleted, says
+/// whether that twin is still there.
+pub(crate) const RUN_COLUMNS: &str = "id, ran_on_twin_id AS twin_id, \
+     (kind = 'transfer' AND twin_id IS NULL) AS twin_deleted, kind, config_json, seed, \
+     columns_json, status, fault_reason, created_at, started_at, finished_at, metrics_json, \
      sample_count, simulated_s";
 
 impl TryFrom<RunRow> for RunRecord {
@@ -310,6 +326,7 @@ impl TryFrom<RunRow> for RunRecord {
             })?,
             id: r.id,
             twin_id: r.twin_id,
+            twin_deleted: r.twin_deleted,
             config_json: r.config_json,
             fault_reason: r.fault_reason,
             created_at_ms: r.created_at,

@@ -58,6 +58,9 @@ impl Store {
             if let Some(twin) = &filter.twin_id {
                 qb.push(" AND twin_id = ").push_bind(twin.clone());
             }
+            if let Some(twin) = &filter.ran_on_twin_id {
+                qb.push(" AND ran_on_twin_id = ").push_bind(twin.clone());
+            }
             if let Some(status) = filter.status {
                 qb.push(" AND status = ").push_bind(status.as_str());
             }
@@ -193,11 +196,13 @@ pub(crate) async fn insert_run_in(
         }
     };
     let row: RunRow = sqlx::query_as(&format!(
-        "INSERT INTO runs (id, twin_id, kind, config_json, seed, columns_json, status, \
-         fault_reason, created_at, started_at, finished_at, metrics_json, sample_count, simulated_s) \
-         VALUES (?, ?, ?, ?, ?, ?, ?, NULL, ?, ?, NULL, NULL, 0, 0) RETURNING {RUN_COLUMNS}"
+        "INSERT INTO runs (id, twin_id, ran_on_twin_id, kind, config_json, seed, columns_json, \
+         status, fault_reason, created_at, started_at, finished_at, metrics_json, sample_count, \
+         simulated_s) \
+         VALUES (?, ?, ?, ?, ?, ?, ?, ?, NULL, ?, ?, NULL, NULL, 0, 0) RETURNING {RUN_COLUMNS}"
     ))
     .bind(&new.id)
+    .bind(&new.twin_id)
     .bind(&new.twin_id)
     .bind(new.kind.as_str())
     .bind(&new.config_json)
@@ -224,13 +229,15 @@ pub(crate) async fn start_run_in(
     let columns_json = check_new_run(new)?;
     // ON CONFLICT … DO UPDATE … WHERE: SQLite ≥ 3.24 and PostgreSQL alike.
     sqlx::query(
-        "INSERT INTO runs (id, twin_id, kind, config_json, seed, columns_json, status, \
-         fault_reason, created_at, started_at, finished_at, metrics_json, sample_count, simulated_s) \
-         VALUES (?, ?, ?, ?, ?, ?, 'running', NULL, ?, ?, NULL, NULL, 0, 0) \
+        "INSERT INTO runs (id, twin_id, ran_on_twin_id, kind, config_json, seed, columns_json, \
+         status, fault_reason, created_at, started_at, finished_at, metrics_json, sample_count, \
+         simulated_s) \
+         VALUES (?, ?, ?, ?, ?, ?, ?, 'running', NULL, ?, ?, NULL, NULL, 0, 0) \
          ON CONFLICT (id) DO UPDATE SET status = 'running', started_at = excluded.started_at \
          WHERE runs.status = 'queued'",
     )
     .bind(&new.id)
+    .bind(&new.twin_id)
     .bind(&new.twin_id)
     .bind(new.kind.as_str())
     .bind(&new.config_json)

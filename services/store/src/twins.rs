@@ -150,9 +150,10 @@ impl Store {
         .await
     }
 
-    /// Deletes a twin. Its runs and their samples stay, with `twin_id` set
-    /// to NULL: each run carries the snapshot of its configuration, so it
-    /// is still a complete record of what ran. A twin that is running, or
+    /// Deletes a twin. Its runs and their samples stay, still naming the
+    /// twin (`RunRecord::twin_id`) and marked `twin_deleted`: each run
+    /// carries the snapshot of its configuration, so it is still a
+    /// complete record of what ran. A twin that is running, or
     /// has a run queued or running, is refused with `Conflict` — its
     /// stepper would otherwise keep writing for a twin that is gone.
     pub async fn delete_twin(&self, id: &str) -> Result<(), StoreError> {
@@ -214,7 +215,7 @@ pub(crate) async fn set_twin_state_in(
 #[cfg(test)]
 mod tests {
     use super::super::testing::{new_run, new_twin, TempDb};
-    use super::super::{RunStatus, MAX_PAGE};
+    use super::super::{RunFilter, RunRecord, RunStatus, MAX_PAGE};
     use super::*;
 
     #[tokio::test]
@@ -536,9 +537,47 @@ mod tests {
             .set_twin_state("c1", TwinState::Idle, None)
             .await
             .unwrap();
+        assert!(!store.get_run("r1").await.unwrap().twin_deleted);
         store.delete_twin("c1").await.unwrap();
         let run = store.get_run("r1").await.unwrap();
-        assert_eq!(run.twin_id, None);
+        // The run still names its twin, and says the twin is gone.
+        assert_eq!(run.twin_id.as_deref(), Some("c1"));
+        assert!(run.twin_deleted);
         assert_eq!(run.config_json, r#"{"scenario":"test"}"#);
+        let ran_on = RunFilter {
+            ran_on_twin_id: Some("c1".into()),
+            ..Default::default()
+        };
+        let of_twin = RunFilter {
+            twin_id: Some("c1".into()),
+            ..Default::default()
+        };
+        let ids = |page: Vec<RunRecord>| -> Vec<(String, bool)> {
+            page.into_iter().map(|r| (r.id, r.twin_deleted)).collect()
+        };
+        let (page, total) = store.list_runs(&ran_on).await.unwrap();
+        assert_eq!((ids(page), total), (vec![("r1".to_owned(), true)], 1));
+        assert_eq!(store.list_runs(&of_twin).await.unwrap().1, 0);
+        // A twin created later under the id is another twin: its own runs
+        // are its runs, and the id finds both.
+        store.insert_twin(&new_twin("c1", "mv-b")).await.unwrap();
+        store
+            .insert_run(&new_run("r2", Some("c1"), 4, RunStatus::Running))
+            .await
+            .unwrap();
+        let (page, _) = store.list_runs(&of_twin).await.unwrap();
+        assert_eq!(ids(page), [("r2".to_owned(), false)]);
+        let (page, _) = store.list_runs(&ran_on).await.unwrap();
+        assert_eq!(
+            ids(page),
+            [("r2".to_owned(), false), ("r1".to_owned(), true)]
+        );
+        // A simulation has no twin, and none was deleted.
+        store
+            .insert_run(&new_run("s1", None, 5, RunStatus::Running))
+            .await
+            .unwrap();
+        let sim = store.get_run("s1").await.unwrap();
+        assert_eq!((sim.twin_id, sim.twin_deleted), (None, false));
     }
 }

@@ -88,6 +88,8 @@ fn active_doc(r: &ActiveRun) -> Run {
     Run {
         id: r.id.clone(),
         twin_id: r.twin_id.clone(),
+        // A twin cannot be deleted while it runs.
+        twin_deleted: false,
         kind: r.kind.to_string(),
         status: RunStatus::Running,
         fault_reason: None,
@@ -124,6 +126,7 @@ fn stored_doc(r: &RunRecord) -> Run {
     Run {
         id: r.id.clone(),
         twin_id: r.twin_id.clone(),
+        twin_deleted: r.twin_deleted,
         kind: r.kind.as_str().to_string(),
         status: api_status(r.status),
         fault_reason: r.fault_reason.clone(),
@@ -187,7 +190,8 @@ const RUN_STATUSES: [&str; 6] = [
     "interrupted",
 ];
 
-/// The runs of a twin, newest first.
+/// The runs of a twin, newest first (not those of a deleted twin that had
+/// its id: `GET /runs?twin_id=` lists those too).
 #[utoipa::path(get, path = "/api/v1/twins/{id}/runs", tag = "runs", params(("id" = String, Path, description = "twin id"), RunListQuery),
     responses((status = 200, body = RunList), (status = 404, body = Problem)))]
 pub async fn list_for_twin(
@@ -212,8 +216,8 @@ pub async fn list_for_twin(
 #[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct AllRunsQuery {
-    /// Only the runs of this twin. (The runs of a deleted twin stay, with
-    /// no `twin_id`.)
+    /// Only the runs made on a twin of this id, a deleted one's as well
+    /// (their `twin_deleted` is true).
     pub twin_id: Option<String>,
     /// Only runs with this status (`interrupted`: those a crash cut short).
     pub status: Option<String>,
@@ -225,8 +229,8 @@ pub struct AllRunsQuery {
 }
 
 /// Every run the service keeps, newest first: the transfers of every twin,
-/// those of deleted twins (which no longer name one) and the simulations,
-/// which belong to no twin.
+/// those of deleted twins (which still name it, with `twin_deleted`) and
+/// the simulations, which belong to no twin.
 #[utoipa::path(get, path = "/api/v1/runs", tag = "runs", params(AllRunsQuery),
     responses((status = 200, body = RunList), (status = 422, body = Problem)))]
 pub async fn list_all(
@@ -243,11 +247,12 @@ pub async fn list_all(
         })
         .transpose()?;
     let filter = RunFilter {
-        twin_id: q.twin_id,
+        ran_on_twin_id: q.twin_id,
         status: run_status(q.status.as_deref())?,
         kind,
         limit: super::page_limit(q.limit)?,
         offset: q.offset.unwrap_or(0),
+        ..Default::default()
     };
     list(&state, &filter).await
 }

@@ -1603,6 +1603,93 @@ fn replays_of_the_recorded_feed(svc: &Service, run: &str) {
     assert!(live == csv(run), "the recorded run changed");
 }
 
+/// A DELETE of a run and a PATCH that names it as a twin's recorded motion,
+/// sent together: one of them wins, never both (a twin replaying a run that
+/// is gone). The check of the run and the twin taking it are one turn
+/// against the DELETE's look at the twins (`AppState::recorded_motion`).
+/// The DELETE is sent up to 3.5 ms after the PATCH, so that it lands in
+/// the PATCH's window between its check and its change.
+#[test]
+fn a_run_deleted_while_a_patch_names_it_is_never_both_deleted_and_replayed() {
+    let (_dir, svc) = start("delete-vs-patch");
+    let source = create_twin(
+        &svc,
+        &gantry_twin(json!({"kind": "rest", "timeout_s": 5.0})),
+    );
+    let target = create_twin(&svc, &gantry_twin(json!({"kind": "still"})));
+    // A short paced run on the REST feed, which took samples.
+    let feed = |t: f64| {
+        let r = svc.post(
+            &format!("/api/v1/twins/{source}/feed"),
+            &json!({"samples": [sample(t, 0.01)]}),
+        );
+        assert_eq!(r.status, 200, "{}", r.text);
+    };
+    let fresh_run = || {
+        feed(now_s());
+        let run = start_transfer(
+            &svc,
+            &source,
+            &json!({"target": {"y": 0.1}, "planner": {"kind": "smooth_step", "duration_s": 0.2}, "settle_s": 0.1}),
+        );
+        std::thread::sleep(Duration::from_millis(100));
+        feed(now_s());
+        let done = svc.wait_run(&run, Duration::from_secs(20));
+        assert_eq!(done["status"], "finished", "{done}");
+        run
+    };
+    let motion_of = |run: &str| json!({"motion": {"kind": "recorded", "run_id": run}}).to_string();
+    let still = json!({"motion": {"kind": "still"}}).to_string();
+    let mut run = fresh_run();
+    let (mut patch_first, mut delete_first) = (0, 0);
+    for i in 0..24u64 {
+        let delay = Duration::from_micros(500 * (i % 8));
+        let (patch, delete) = std::thread::scope(|s| {
+            let patch = s.spawn(|| {
+                svc.send(
+                    "PATCH",
+                    &format!("/api/v1/twins/{target}"),
+                    &motion_of(&run),
+                )
+            });
+            let delete = s.spawn(|| {
+                std::thread::sleep(delay);
+                svc.delete(&format!("/api/v1/runs/{run}"))
+            });
+            (patch.join().unwrap(), delete.join().unwrap())
+        });
+        match (patch.status, delete.status) {
+            (200, 409) => {
+                // The twin replays the run, which is kept.
+                patch_first += 1;
+                assert!(
+                    delete.text.contains("recorded motion of twin"),
+                    "{}",
+                    delete.text
+                );
+                assert_eq!(svc.get(&format!("/api/v1/runs/{run}")).status, 200);
+                let r = svc.send("PATCH", &format!("/api/v1/twins/{target}"), &still);
+                assert_eq!(r.status, 200, "{}", r.text);
+            }
+            (422, 204) => {
+                // The run is gone, and the twin kept its motion.
+                delete_first += 1;
+                assert!(patch.text.contains("motion.run_id"), "{}", patch.text);
+                let twin = svc.get(&format!("/api/v1/twins/{target}")).json();
+                assert_eq!(twin["motion"]["kind"], "still", "{twin}");
+                run = fresh_run();
+            }
+            (p, d) => panic!(
+                "round {i} (DELETE {} µs after the PATCH): PATCH {p} {}, DELETE {d} {}",
+                delay.as_micros(),
+                patch.text,
+                delete.text
+            ),
+        }
+    }
+    eprintln!("PATCH first {patch_first}, DELETE first {delete_first} of 24");
+}
+
 #[test]
 fn zenoh_carries_telemetry_events_status_and_a_live_feed() {
     let (_dir, svc) = start("zenoh");

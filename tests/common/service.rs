@@ -45,7 +45,9 @@ pub struct Service {
     pub base: String,
     pub zenoh_endpoint: String,
     pub db: PathBuf,
-    pub log: mpsc::Receiver<String>,
+    /// Behind a lock so that tests can share a `Service` between threads
+    /// (requests sent together).
+    log: std::sync::Mutex<mpsc::Receiver<String>>,
     startup_log: Vec<String>,
     agent: ureq::Agent,
 }
@@ -194,7 +196,7 @@ impl Service {
             base,
             zenoh_endpoint: format!("tcp/127.0.0.1:{zenoh_port}"),
             db: db.to_path_buf(),
-            log: rx,
+            log: std::sync::Mutex::new(rx),
             startup_log,
             agent,
         }
@@ -349,7 +351,13 @@ impl Service {
         self.startup_log
             .iter()
             .cloned()
-            .chain(self.log.try_iter())
+            .chain(
+                self.log
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .try_iter()
+                    .collect::<Vec<_>>(),
+            )
             .collect()
     }
 }

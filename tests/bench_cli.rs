@@ -149,12 +149,14 @@ fn bench_service_reports_a_small_count() {
         assert!(point[key].as_f64().unwrap() > 0.0, "{key}: {r}");
     }
     assert!(point["keeps_real_time"].is_boolean(), "{r}");
-    // Fresh is keeping real time with no twin more than one telemetry
-    // period (50 ms) behind between its batches.
-    let stale = point["steady_max_staleness_s"].as_f64().unwrap();
+    // Fresh is keeping real time with the twins more than one telemetry
+    // period (50 ms) behind between their batches for at most 0.1 % of
+    // their time; two twins are never that far behind for long.
+    let stale = point["steady_stale_fraction"].as_f64().unwrap();
+    assert!((0.0..1e-2).contains(&stale), "{r}");
     assert_eq!(
         point["fresh_keeps_real_time"].as_bool().unwrap(),
-        point["keeps_real_time"].as_bool().unwrap() && stale <= 0.05,
+        point["keeps_real_time"].as_bool().unwrap() && stale <= 1e-3,
         "{r}"
     );
     let fresh = r["largest_twins_fresh"].as_u64();

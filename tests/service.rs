@@ -1810,6 +1810,39 @@ fn the_workers_busy_time_is_counted() {
     );
 }
 
+/// A paced run whose service is held up (SIGSTOP for 0.4 s, as a host
+/// that takes the CPU away) catches up and finishes, and its time more than
+/// a telemetry period (50 ms) behind is counted: about 0.35 s.
+#[test]
+fn a_held_up_paced_run_counts_the_time_it_was_stale() {
+    let (_dir, svc) = start("stale-time");
+    let twin = create_twin(&svc, &gantry_twin(json!({"kind": "still"})));
+    let run = start_transfer(
+        &svc,
+        &twin,
+        &json!({"target": {"y": 1.0}, "planner": {"kind": "smooth_step", "duration_s": 2.0}, "settle_s": 1.0}),
+    );
+    std::thread::sleep(Duration::from_millis(1200));
+    let before = svc.metric("cranetwin_stale_twin_seconds_total");
+    let signal = |sig: &str| {
+        let status = std::process::Command::new("kill")
+            .args([sig, &svc.child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(status.success(), "kill {sig}");
+    };
+    signal("-STOP");
+    std::thread::sleep(Duration::from_millis(400));
+    signal("-CONT");
+    let done = svc.wait_run(&run, Duration::from_secs(20));
+    assert_eq!(done["status"], "finished", "{done}");
+    // Published once a second, and when a worker runs out of runs.
+    std::thread::sleep(Duration::from_millis(1200));
+    let stale = svc.metric("cranetwin_stale_twin_seconds_total") - before;
+    eprintln!("held up 0.4 s: {stale:.3} s stale");
+    assert!((0.25..1.5).contains(&stale), "{stale} s stale");
+}
+
 /// A runtime for the tests' own Zenoh sessions.
 fn test_runtime() -> tokio::runtime::Runtime {
     tokio::runtime::Builder::new_multi_thread()

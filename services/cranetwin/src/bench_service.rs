@@ -26,11 +26,16 @@
 //! gap costs about one late batch; an overloaded worker makes every batch
 //! late); the largest lag is reported beside the probe's largest gap.
 //! Both read a twin's lag at the end of its batch, when it has caught up.
-//! `fresh_keeps_real_time` asks as well that no twin waited longer than one
-//! telemetry period for its worker (`STALENESS_LIMIT_S`): near saturation a
-//! stall of the host puts every twin of a worker behind, and the backlog
-//! drains at 1 − load, so twins can be seconds behind between batches
-//! while almost every batch still ends on time (BENCHMARKS.md).
+//! `fresh_keeps_real_time` asks as well that the twins spent at most 0.1 %
+//! of their time more than a telemetry period (50 ms) behind between their
+//! batches (`steady_stale_fraction`): near saturation a stall of the host
+//! puts every twin of a worker behind, and the backlog drains at 1 − load,
+//! so twins can be seconds behind between batches while almost every
+//! batch still ends on time (BENCHMARKS.md). A twin that far behind
+//! publishes its state later than its subscribers' next message is due,
+//! and notices a live feed gone silent that much late. The share is
+//! weighed by time, as a late batch is not: a wait of seconds counts for
+//! its seconds, one brief stall of the host for little.
 //!
 //! A second probe (`physics_only`) steps the same scenario in this process
 //! on every core with nothing else running: the twins the physics and
@@ -84,11 +89,15 @@ pub struct CapacityPoint {
     pub keeps_real_time: bool,
     /// No run faulted, and no steady batch was late.
     pub strict_keeps_real_time: bool,
-    /// [`Self::keeps_real_time`], and no twin in the steady window waited
-    /// longer than [`STALENESS_LIMIT_S`] for its worker: the lag between
-    /// batches, which the late batches do not see (a worker that falls
-    /// behind after a stall of the host catches each twin up within its
-    /// batch, so its batches end on time while its twins wait seconds).
+    /// In the steady window, the share of the twins' time they spent more
+    /// than a telemetry period (50 ms) behind the wall clock between their
+    /// batches (`cranetwin_stale_twin_seconds_total` over twins × window).
+    pub steady_stale_fraction: f64,
+    /// [`Self::keeps_real_time`], and the twins stale for at most
+    /// [`LATE_FRACTION_LIMIT`] of their time: the lag between batches,
+    /// which the late batches do not see (a worker that falls behind after
+    /// a stall of the host catches each twin up within its batch, so its
+    /// batches end on time while its twins wait seconds).
     pub fresh_keeps_real_time: bool,
     /// Mean CPU over the run, in cores (2 = both cores of this machine).
     pub cpu_cores: f64,
@@ -108,14 +117,6 @@ pub struct CapacityPoint {
 
 /// The share of late batches a count that keeps real time may have.
 pub const LATE_FRACTION_LIMIT: f64 = 1e-3;
-
-/// The longest a twin may wait for its worker in a count that keeps real
-/// time and fresh state, s: one period of the default 20 Hz telemetry. A
-/// twin further behind publishes its state later than a subscriber's next
-/// sample is due, and notices a live feed gone silent that much late. The
-/// staleness is the service's gauge (the longest wait in each second),
-/// read once a second, so a second the bench's reading skips goes unseen.
-pub const STALENESS_LIMIT_S: f64 = 0.05;
 
 /// What the platform does to a thread that never sleeps.
 #[derive(Debug, Serialize)]
@@ -523,6 +524,8 @@ pub fn capacity(
         let mut late_window: Option<(f64, f64, f64, f64)> = None;
         // (t, busy s, steps) at the first and last steady sample.
         let mut busy_window: Option<(f64, f64, f64, f64, f64, f64)> = None;
+        // Stale twin-seconds at the first and last steady sample.
+        let mut stale_window: Option<(f64, f64)> = None;
         // Sample once a second while the runs last.
         while wall0.elapsed().as_secs_f64() < seconds + 1.0 {
             std::thread::sleep(Duration::from_secs(1));
@@ -543,6 +546,11 @@ pub fn capacity(
                 busy_window = Some(match busy_window {
                     None => (t, t, busy, busy, steps, steps),
                     Some((t0, _, b0, _, s0, _)) => (t0, t, b0, busy, s0, steps),
+                });
+                let stale_s = metric(&m, "cranetwin_stale_twin_seconds_total");
+                stale_window = Some(match stale_window {
+                    None => (stale_s, stale_s),
+                    Some((a, _)) => (a, stale_s),
                 });
                 let late = metric(&m, "cranetwin_late_batches_total");
                 let batches = metric(&m, "cranetwin_paced_batches_total");
@@ -595,6 +603,11 @@ pub fn capacity(
             ),
             _ => (0.0, 0.0),
         };
+        // The twins' time over the same samples as the load.
+        let stale_fraction = match (busy_window, stale_window) {
+            (Some((t0, t1, ..)), Some((a, b))) if t1 > t0 => (b - a) / (n as f64 * (t1 - t0)),
+            _ => 1.0,
+        };
         let point = CapacityPoint {
             twins: n,
             seconds,
@@ -615,10 +628,11 @@ pub fn capacity(
             strict_keeps_real_time: faulted == 0
                 && steady_batches > 0
                 && steady_lag <= control_period_s,
+            steady_stale_fraction: stale_fraction,
             fresh_keeps_real_time: faulted == 0
                 && steady_batches > 0
                 && late_fraction <= LATE_FRACTION_LIMIT
-                && steady_stale <= STALENESS_LIMIT_S,
+                && stale_fraction <= LATE_FRACTION_LIMIT,
             cpu_cores: (cpu1 - cpu0) / wall,
             rss_mib: rss,
             steps_per_s: steps / wall,

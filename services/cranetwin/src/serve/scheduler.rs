@@ -27,6 +27,10 @@ pub const WORKER_THREAD_PREFIX: &str = "twin-worker";
 
 /// How often a worker wakes when all its runs are paced.
 pub const TICK: Duration = Duration::from_millis(2);
+/// A paced twin further behind the wall clock than this is stale: one
+/// period of the default 20 Hz telemetry, so that its subscribers' next
+/// state message is late (`cranetwin_stale_twin_seconds_total`).
+pub const STALE_AFTER_S: f64 = 0.05;
 /// Wall time a fast run may take per tick before the others get a turn,
 /// on a worker without paced runs.
 const FAST_SLICE: Duration = Duration::from_millis(4);
@@ -70,6 +74,12 @@ pub struct SchedulerStats {
     /// Paced batches that took at least one step (the denominator of
     /// `late_batches`).
     pub paced_batches: AtomicU64,
+    /// Time the paced runs spent more than [`STALE_AFTER_S`] behind the
+    /// wall clock before their worker came to them, summed over the runs
+    /// (ns). Over the runs' count and a window, the share of their time
+    /// their state was stale: unlike the late batches, it weighs a long
+    /// wait by its length, not as one batch.
+    pub stale_ns: AtomicU64,
     pub runs_started: AtomicU64,
     /// Wall time the workers spent in their ticks (stepping, recording,
     /// telemetry), not asleep between them, summed over the workers (ns).
@@ -89,6 +99,7 @@ impl Default for SchedulerStats {
             max_stale_ns: [const { AtomicU64::new(0) }; GAUGE_SLOTS],
             late_batches: AtomicU64::new(0),
             paced_batches: AtomicU64::new(0),
+            stale_ns: AtomicU64::new(0),
             runs_started: AtomicU64::new(0),
             busy_ns: AtomicU64::new(0),
         }
@@ -129,6 +140,8 @@ struct WindowStats {
     /// (which publishes seldom), and a bench window could read 1.26 late
     /// batches per batch.
     late: u64,
+    /// Twin-seconds spent stale before the visits of this window.
+    stale: f64,
     steps: u64,
     busy: Duration,
 }
@@ -143,6 +156,8 @@ impl WindowStats {
         st.max_stale_ns[slot].store((self.max_stale * 1e9) as u64, Ordering::Relaxed);
         st.paced_batches.fetch_add(self.batches, Ordering::Relaxed);
         st.late_batches.fetch_add(self.late, Ordering::Relaxed);
+        st.stale_ns
+            .fetch_add((self.stale * 1e9) as u64, Ordering::Relaxed);
         st.steps.fetch_add(self.steps, Ordering::Relaxed);
         st.busy_ns.fetch_add(
             u64::try_from(self.busy.as_nanos()).unwrap_or(u64::MAX),
@@ -469,11 +484,17 @@ fn advance(job: &mut Job, sinks: &Sinks, w: &mut WindowStats, fast_slice: Durati
         Pace::Realtime => {
             let target = job.start.elapsed().as_secs_f64();
             // How stale the twin's state was when its worker came back to
-            // it (the worker's loop period, plus any preemption).
-            w.max_stale = w.max_stale.max(target - job.stepper.t());
+            // it (the worker's loop period, plus any preemption). Its lag
+            // grew from under a control period, after its last batch, to
+            // this: it was stale for this less `STALE_AFTER_S`.
+            let stale = target - job.stepper.t();
+            w.max_stale = w.max_stale.max(stale);
             if job.stepper.t() > target {
                 // Nothing due yet: no lock, no work.
                 return StepStatus::Continue;
+            }
+            if stale > STALE_AFTER_S {
+                w.stale += stale - STALE_AFTER_S;
             }
             Some(target)
         }

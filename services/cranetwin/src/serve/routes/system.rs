@@ -10,6 +10,7 @@ use cranetwin_api::feed::RejectReason;
 
 use super::AppStateRef;
 use crate::serve::registry::{reason_index, FEED_ACCEPTED, FEED_REJECTED};
+use crate::serve::scheduler::STALE_AFTER_S;
 
 /// The process is up.
 #[utoipa::path(get, path = "/healthz", tag = "system", responses((status = 200, description = "alive")))]
@@ -100,6 +101,12 @@ pub async fn metrics(State(state): State<AppStateRef>) -> impl IntoResponse {
         w,
         "cranetwin_late_batches_total {}",
         st.late_batches.load(Ordering::Relaxed)
+    );
+    let _ = writeln!(w, "# HELP cranetwin_stale_twin_seconds_total Time paced runs spent more than {} ms (a telemetry period) behind the wall clock before their worker came to them, summed over the runs.\n# TYPE cranetwin_stale_twin_seconds_total counter", STALE_AFTER_S * 1e3);
+    let _ = writeln!(
+        w,
+        "cranetwin_stale_twin_seconds_total {}",
+        st.stale_ns.load(Ordering::Relaxed) as f64 * 1e-9
     );
     let _ = writeln!(w, "# HELP cranetwin_paced_batches_total Paced batches that took a step.\n# TYPE cranetwin_paced_batches_total counter");
     let _ = writeln!(

@@ -1603,14 +1603,15 @@ fn replays_of_the_recorded_feed(svc: &Service, run: &str) {
     assert!(live == csv(run), "the recorded run changed");
 }
 
-/// A DELETE of a run and a PATCH that names it as a twin's recorded motion,
-/// sent together: one of them wins, never both (a twin replaying a run that
-/// is gone). The check of the run and the twin taking it are one turn
-/// against the DELETE's look at the twins (`AppState::recorded_motion`).
-/// The DELETE is sent up to 3.5 ms after the PATCH, so that it lands in
-/// the PATCH's window between its check and its change.
+/// A DELETE of a run, and a PATCH or a create that names the run as a
+/// twin's recorded motion, sent together: one of them wins, never both (a
+/// twin replaying a run that is gone). The check of the run and the twin
+/// taking it are one turn against the DELETE's look at the twins
+/// (`AppState::recorded_motion`). The DELETE is sent up to 3.5 ms after
+/// the other, so that it lands in the window between its check and its
+/// change; PATCH and create take turns.
 #[test]
-fn a_run_deleted_while_a_patch_names_it_is_never_both_deleted_and_replayed() {
+fn a_run_deleted_while_a_twin_takes_it_is_never_both_deleted_and_replayed() {
     let (_dir, svc) = start("delete-vs-patch");
     let source = create_twin(
         &svc,
@@ -1638,56 +1639,67 @@ fn a_run_deleted_while_a_patch_names_it_is_never_both_deleted_and_replayed() {
         assert_eq!(done["status"], "finished", "{done}");
         run
     };
-    let motion_of = |run: &str| json!({"motion": {"kind": "recorded", "run_id": run}}).to_string();
+    let recorded = |run: &str| json!({"kind": "recorded", "run_id": run});
     let still = json!({"motion": {"kind": "still"}}).to_string();
+    let twin_count = || svc.get("/api/v1/twins").json()["total"].clone();
     let mut run = fresh_run();
-    let (mut patch_first, mut delete_first) = (0, 0);
-    for i in 0..24u64 {
+    let (mut twin_first, mut delete_first) = (0, 0);
+    for i in 0..32u64 {
         let delay = Duration::from_micros(500 * (i % 8));
-        let (patch, delete) = std::thread::scope(|s| {
-            let patch = s.spawn(|| {
-                svc.send(
-                    "PATCH",
-                    &format!("/api/v1/twins/{target}"),
-                    &motion_of(&run),
-                )
+        let create = i % 2 == 1;
+        let twins_before = twin_count();
+        let (take, delete) = std::thread::scope(|s| {
+            let take = s.spawn(|| {
+                if create {
+                    svc.post("/api/v1/twins", &gantry_twin(recorded(&run)))
+                } else {
+                    let body = json!({"motion": recorded(&run)}).to_string();
+                    svc.send("PATCH", &format!("/api/v1/twins/{target}"), &body)
+                }
             });
             let delete = s.spawn(|| {
                 std::thread::sleep(delay);
                 svc.delete(&format!("/api/v1/runs/{run}"))
             });
-            (patch.join().unwrap(), delete.join().unwrap())
+            (take.join().unwrap(), delete.join().unwrap())
         });
-        match (patch.status, delete.status) {
-            (200, 409) => {
-                // The twin replays the run, which is kept.
-                patch_first += 1;
+        let how = if create { "create" } else { "PATCH" };
+        match (take.status, delete.status) {
+            (200 | 201, 409) => {
+                // The twin replays the run, which is kept; then it lets go.
+                twin_first += 1;
                 assert!(
                     delete.text.contains("recorded motion of twin"),
                     "{}",
                     delete.text
                 );
                 assert_eq!(svc.get(&format!("/api/v1/runs/{run}")).status, 200);
-                let r = svc.send("PATCH", &format!("/api/v1/twins/{target}"), &still);
-                assert_eq!(r.status, 200, "{}", r.text);
+                let r = if create {
+                    let id = take.json()["id"].as_str().unwrap().to_string();
+                    svc.delete(&format!("/api/v1/twins/{id}"))
+                } else {
+                    svc.send("PATCH", &format!("/api/v1/twins/{target}"), &still)
+                };
+                assert!(matches!(r.status, 200 | 204), "{}", r.text);
             }
             (422, 204) => {
-                // The run is gone, and the twin kept its motion.
+                // The run is gone, and no twin took it.
                 delete_first += 1;
-                assert!(patch.text.contains("motion.run_id"), "{}", patch.text);
+                assert!(take.text.contains("motion.run_id"), "{}", take.text);
                 let twin = svc.get(&format!("/api/v1/twins/{target}")).json();
                 assert_eq!(twin["motion"]["kind"], "still", "{twin}");
+                assert_eq!(twin_count(), twins_before);
                 run = fresh_run();
             }
-            (p, d) => panic!(
-                "round {i} (DELETE {} µs after the PATCH): PATCH {p} {}, DELETE {d} {}",
+            (t, d) => panic!(
+                "round {i} (DELETE {} µs after the {how}): {how} {t} {}, DELETE {d} {}",
                 delay.as_micros(),
-                patch.text,
+                take.text,
                 delete.text
             ),
         }
     }
-    eprintln!("PATCH first {patch_first}, DELETE first {delete_first} of 24");
+    eprintln!("the twin first {twin_first}, the DELETE first {delete_first} of 32");
 }
 
 #[test]

@@ -1,7 +1,7 @@
 // #/twins/{id} — one twin live: schematic, rolling plots, transfer,
 // cancel, controller editor, its runs.
 import { get, post, patch, del, model as getModel, liveUrl, qs } from './api.js';
-import { h, clear, fmt, fmtRad, deg, swayMag, seaSummary, shortId, fmtTime } from './util.js';
+import { h, clear, fmt, fmtRad, deg, swayMag, seaSummary, shortId, fmtTime, KeyedRows } from './util.js';
 import { Plot, RingTable } from './plot.js';
 import { Schematic } from './schematic.js';
 
@@ -88,7 +88,8 @@ export function twinPage(root, ctx, id) {
   });
 
   const runsBody = h('tbody');
-  const runRows = new Map(); // run id → its row's parts (kept: ticked boxes survive a refresh)
+  // Kept by run id (KeyedRows): ticked boxes survive a refresh.
+  const runRows = new KeyedRows(runsBody, makeRunRow, updateRunRow);
   const noRuns = h('tr.no-runs', h('td', { colspan: 6, class: 'muted', text: 'No runs yet.' }));
   const runsCard = h('section.card.runs-card', { id: 'twin-runs' },
     h('h2', 'Runs'),
@@ -286,30 +287,28 @@ export function twinPage(root, ctx, id) {
     } catch (e) { if (alive && seq === runsSeq) ctx.showError(`Runs: ${e.message}`); }
   }
 
+  function makeRunRow(r) {
+    const row = {
+      status: h('span'), pace: h('td'), sim: h('td'), started: h('td'),
+      box: h('input', { type: 'checkbox', class: 'cmp', value: r.id, 'aria-label': `compare run ${shortId(r.id)}` }),
+    };
+    row.tr = h('tr', { dataset: { runId: r.id } },
+      h('td', h('a', { href: `#/runs/${encodeURIComponent(r.id)}`, text: shortId(r.id) })),
+      h('td', row.status), row.pace, row.sim, row.started, h('td', row.box));
+    return row;
+  }
+
+  function updateRunRow(row, r) {
+    row.tr.dataset.status = r.status;
+    row.status.className = `status status-${r.status}`;
+    row.status.textContent = r.status;
+    row.pace.textContent = r.pace;
+    row.sim.textContent = `${fmt(r.simulated_s)} / ${fmt(r.duration_s)} s`;
+    row.started.textContent = fmtTime(r.created_at);
+  }
+
   function renderRuns(items) {
-    const seen = new Set();
-    items.forEach((r, i) => {
-      seen.add(r.id);
-      let row = runRows.get(r.id);
-      if (!row) {
-        row = {
-          status: h('span'), pace: h('td'), sim: h('td'), started: h('td'),
-          box: h('input', { type: 'checkbox', class: 'cmp', value: r.id, 'aria-label': `compare run ${shortId(r.id)}` }),
-        };
-        row.tr = h('tr', { dataset: { runId: r.id } },
-          h('td', h('a', { href: `#/runs/${encodeURIComponent(r.id)}`, text: shortId(r.id) })),
-          h('td', row.status), row.pace, row.sim, row.started, h('td', row.box));
-        runRows.set(r.id, row);
-      }
-      row.tr.dataset.status = r.status;
-      row.status.className = `status status-${r.status}`;
-      row.status.textContent = r.status;
-      row.pace.textContent = r.pace;
-      row.sim.textContent = `${fmt(r.simulated_s)} / ${fmt(r.duration_s)} s`;
-      row.started.textContent = fmtTime(r.created_at);
-      if (runsBody.children[i] !== row.tr) runsBody.insertBefore(row.tr, runsBody.children[i] || null);
-    });
-    for (const [rid, row] of runRows) if (!seen.has(rid)) { row.tr.remove(); runRows.delete(rid); }
+    runRows.render(items);
     if (items.length) noRuns.remove(); else if (!noRuns.parentNode) runsBody.append(noRuns);
   }
 

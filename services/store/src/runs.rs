@@ -179,6 +179,13 @@ fn map_insert_error(e: sqlx::Error, new: &NewRun) -> StoreError {
     }
 }
 
+/// The columns a new run's `INSERT` fills, in its `VALUES` order:
+/// `twin_id` and `ran_on_twin_id` both take the run's twin (the first is
+/// cleared when the twin is deleted, the second never).
+const INSERT_COLUMNS: &str = "(id, twin_id, ran_on_twin_id, kind, config_json, seed, \
+     columns_json, status, fault_reason, created_at, started_at, finished_at, metrics_json, \
+     sample_count, simulated_s)";
+
 pub(crate) async fn insert_run_in(
     conn: &mut SqliteConnection,
     new: &NewRun,
@@ -196,9 +203,7 @@ pub(crate) async fn insert_run_in(
         }
     };
     let row: RunRow = sqlx::query_as(&format!(
-        "INSERT INTO runs (id, twin_id, ran_on_twin_id, kind, config_json, seed, columns_json, \
-         status, fault_reason, created_at, started_at, finished_at, metrics_json, sample_count, \
-         simulated_s) \
+        "INSERT INTO runs {INSERT_COLUMNS} \
          VALUES (?, ?, ?, ?, ?, ?, ?, ?, NULL, ?, ?, NULL, NULL, 0, 0) RETURNING {RUN_COLUMNS}"
     ))
     .bind(&new.id)
@@ -228,14 +233,12 @@ pub(crate) async fn start_run_in(
 ) -> Result<(), StoreError> {
     let columns_json = check_new_run(new)?;
     // ON CONFLICT … DO UPDATE … WHERE: SQLite ≥ 3.24 and PostgreSQL alike.
-    sqlx::query(
-        "INSERT INTO runs (id, twin_id, ran_on_twin_id, kind, config_json, seed, columns_json, \
-         status, fault_reason, created_at, started_at, finished_at, metrics_json, sample_count, \
-         simulated_s) \
+    sqlx::query(&format!(
+        "INSERT INTO runs {INSERT_COLUMNS} \
          VALUES (?, ?, ?, ?, ?, ?, ?, 'running', NULL, ?, ?, NULL, NULL, 0, 0) \
          ON CONFLICT (id) DO UPDATE SET status = 'running', started_at = excluded.started_at \
          WHERE runs.status = 'queued'",
-    )
+    ))
     .bind(&new.id)
     .bind(&new.twin_id)
     .bind(&new.twin_id)

@@ -1,7 +1,7 @@
 //! Generalised forces besides inertia and gravity: friction, wind drag on
 //! the payload, external disturbances.
 
-use num_dual::DualNum;
+use crate::real::Real;
 use serde::{Deserialize, Serialize};
 
 use crate::error::ParamError;
@@ -179,7 +179,7 @@ impl WindDrag {
     /// linearisation sees the aerodynamic damping). With
     /// [`AirVelocity::Absolute`] the payload's velocity is ignored and the
     /// force is horizontal, as in (3.10).
-    pub fn force_on<S: DualNum<f64> + Copy>(
+    pub fn force_on<S: Real>(
         &self,
         wind_velocity_m_s: [f64; 2],
         payload_velocity: &[S; 3],
@@ -200,13 +200,11 @@ impl WindDrag {
                     -payload_velocity[2],
                 ];
                 let speed2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-                if speed2.re() == 0.0 {
-                    // |v| v is differentiable at 0 with zero derivative;
-                    // sqrt is not, so do not form it.
-                    return [S::zero(); 3];
-                }
-                let k = speed2.sqrt() * factor;
-                [k * v[0], k * v[1], k * v[2]]
+                // |v| v is differentiable at 0 with zero derivative; sqrt
+                // is not, so do not form it there (lane by lane).
+                let still_air = speed2.test(|r| r == 0.0);
+                let k = S::choose(still_air, S::zero, || speed2.sqrt() * factor);
+                v.map(|vi| S::choose(still_air, S::zero, || k * vi))
             }
         }
     }

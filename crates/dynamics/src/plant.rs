@@ -33,6 +33,7 @@ use crate::error::{ParamError, StepError};
 use crate::forces::{CoulombLaw, Friction, WindDrag, WindLoad};
 use crate::model::{Bodies, CoordinateKind, CraneModel, VesselCoupling, MAX_ROTORS};
 use crate::path_jet::PathJet;
+use crate::real::Real;
 use crate::vessel::{pose_jets, rotation_zyx, Placement, VesselState};
 
 /// Everything outside the crane at one instant.
@@ -265,7 +266,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     /// energies, over any scalar (f64 on the stepping path, dual numbers for
     /// exact linearisation). `vessel` holds pose, rate and acceleration as
     /// arrays in the order of [`crate::vessel::Pose6::to_array`].
-    pub fn inertial_terms<S: DualNum<f64> + Copy>(
+    pub fn inertial_terms<S: Real>(
         &self,
         q: &SVector<S, N>,
         qd: &SVector<S, N>,
@@ -296,7 +297,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     /// made of it: the inertial terms, and with `SWAY` the ground-frame sway
     /// on the same numbers. One function, so that the pass's bodies (a few
     /// kB of jets) stay where they were built.
-    fn evaluate_pass<S: DualNum<f64> + Copy, const SWAY: bool>(
+    fn evaluate_pass<S: Real, const SWAY: bool>(
         &self,
         q: &SVector<S, N>,
         qd: &SVector<S, N>,
@@ -311,7 +312,8 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         let jets = pose_jets(&vessel[0], &vessel[1], &vessel[2]);
         // The vessel arrays are constants of S (no derivative parts), so an
         // angle whose value, rate and acceleration are zero vanishes.
-        let still = |i: usize| (0..3).all(|k| vessel[k][i].re() == 0.0);
+        // In lanes, an angle is masked only if it is still in every lane.
+        let still = |i: usize| (0..3).all(|k| S::all(vessel[k][i].test(|r| r == 0.0)));
         let placement = Placement::at_instant_masked(&jets, [still(3), still(4), still(5)]);
         let rot: Matrix3<S> = placement.r_wv_rot.map(|x| x.re);
         // The crane in the vessel frame, over q at the instant and along
@@ -444,7 +446,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     }
 
     /// Friction part of `h` at `q̇`.
-    pub fn friction_force<S: DualNum<f64> + Copy>(
+    pub fn friction_force<S: Real>(
         &self,
         qd: &SVector<S, N>,
         include_coulomb: bool,
@@ -455,16 +457,15 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
             let p = self.friction.coulomb[i];
             if include_coulomb && p != 0.0 {
                 f += match self.friction.coulomb_law {
-                    CoulombLaw::Sign => {
-                        let r = v.re();
-                        S::from(if r > 0.0 {
+                    CoulombLaw::Sign => v.map_real(|r| {
+                        if r > 0.0 {
                             p
                         } else if r < 0.0 {
                             -p
                         } else {
                             0.0
-                        })
-                    }
+                        }
+                    }),
                     CoulombLaw::Tanh { velocity_scale } => (v / velocity_scale).tanh() * p,
                 };
             }
@@ -474,7 +475,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
 
     /// Generalised force of the wind on the payload, `J_pᵀ F`, from the
     /// payload's Jacobian and velocity in `terms`.
-    pub fn wind_force<S: DualNum<f64> + Copy>(
+    pub fn wind_force<S: Real>(
         &self,
         terms: &InertialTerms<S, N>,
         wind_velocity_m_s: [f64; 2],
@@ -521,7 +522,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
 
     /// `q̈` over a generic scalar: `M⁻¹ (τ(u) − h − d)`. `None` if `M` is
     /// not positive definite.
-    pub fn acceleration_generic<S: DualNum<f64> + Copy>(
+    pub fn acceleration_generic<S: Real>(
         &self,
         q: &SVector<S, N>,
         qd: &SVector<S, N>,
@@ -534,7 +535,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     }
 
     /// The rest of [`Self::acceleration_generic`] once `M` and `h` are known.
-    fn acceleration_from_terms<S: DualNum<f64> + Copy>(
+    fn acceleration_from_terms<S: Real>(
         &self,
         terms: &InertialTerms<S, N>,
         q: &SVector<S, N>,
@@ -727,7 +728,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     /// [`Self::ground_sway`] over any scalar: `f64` for the sway itself,
     /// dual numbers for its derivatives. An `asin` argument at or past ±1
     /// (rounding, a payload level with the suspension) gives ±π/2.
-    fn sway_of<S: DualNum<f64> + Copy>(&self, q: &SVector<S, N>, pose: &[S; 6]) -> [S; 2] {
+    fn sway_of<S: Real>(&self, q: &SVector<S, N>, pose: &[S; 6]) -> [S; 2] {
         let mut b = Bodies::<S>::zeros();
         self.model.kinematics(q, &mut b);
         let rot = rotation_zyx(pose[3], pose[4], pose[5]);
@@ -737,7 +738,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
 
 /// The ground-frame sway of [`Plant::ground_sway`] from a model's bodies
 /// and the vessel's rotation, over any scalar.
-fn sway_from_bodies<S: DualNum<f64> + Copy, M: CraneModel<N>, const N: usize>(
+fn sway_from_bodies<S: Real, M: CraneModel<N>, const N: usize>(
     b: &Bodies<S>,
     rot: &Matrix3<S>,
 ) -> [S; 2] {
@@ -748,25 +749,25 @@ fn sway_from_bodies<S: DualNum<f64> + Copy, M: CraneModel<N>, const N: usize>(
     let radial = rot * b.radial_in_vessel;
     let (zero, one) = (S::zero(), S::one());
     let rn = (radial[0] * radial[0] + radial[1] * radial[1]).sqrt();
-    let (rx, ry) = if rn.re() < 1e-12 {
-        (one, zero)
-    } else {
-        (radial[0] / rn, radial[1] / rn)
-    };
+    let vertical = rn.test(|r| r < 1e-12);
+    let rx = S::choose(vertical, || one, || radial[0] / rn);
+    let ry = S::choose(vertical, || zero, || radial[1] / rn);
     // t̂ = ẑ × r̂.
     let (tx, ty) = (-ry, rx);
     let len = (dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2]).sqrt();
     let delta1 = (dp[0] * tx + dp[1] * ty).atan2(-dp[2]);
-    let delta2 = if len.re() > 0.0 {
-        let x = (dp[0] * rx + dp[1] * ry) / len;
-        if x.re().abs() < 1.0 {
-            x.asin()
-        } else {
-            S::from(x.re().signum() * std::f64::consts::FRAC_PI_2)
-        }
-    } else {
-        zero
-    };
+    let delta2 = S::choose(
+        len.test(|r| r > 0.0),
+        || {
+            let x = (dp[0] * rx + dp[1] * ry) / len;
+            S::choose(
+                x.test(|r| r.abs() < 1.0),
+                || x.asin(),
+                || x.map_real(|r| r.signum() * std::f64::consts::FRAC_PI_2),
+            )
+        },
+        || zero,
+    );
     [delta1, delta2]
 }
 
@@ -804,7 +805,7 @@ fn vee_of_transpose_product<S: DualNum<f64> + Copy>(a: &Matrix3<S>, b: &Matrix3<
 
 /// Solves `M x = b` for symmetric positive definite `M` by `LDLᵀ`, over any
 /// scalar; `None` if a pivot is not positive.
-pub fn solve_spd<S: DualNum<f64> + Copy, const N: usize>(
+pub fn solve_spd<S: Real, const N: usize>(
     m: &SMatrix<S, N, N>,
     b: &SVector<S, N>,
 ) -> Option<SVector<S, N>> {
@@ -815,7 +816,8 @@ pub fn solve_spd<S: DualNum<f64> + Copy, const N: usize>(
         for k in 0..j {
             dj -= l[(j, k)] * l[(j, k)] * d[k];
         }
-        if dj.re().is_nan() || dj.re() <= 0.0 {
+        // Not `> 0` is also NaN; in lanes, one lane's bad pivot fails all.
+        if !S::all(dj.test(|r| r > 0.0)) {
             return None;
         }
         d[j] = dj;
@@ -957,5 +959,192 @@ mod sway_jacobian_tests {
                 _ => unreachable!(),
             }
         }
+    }
+}
+
+/// The pass over [`Lanes`](crate::lanes::Lanes) against the pass over
+/// `f64`, lane by lane, to the bit: every model, both Coulomb laws, wind
+/// relative to the payload, a moving and a still vessel, lanes on
+/// different sides of the pass's branches (a coordinate at rest, moving
+/// forwards and backwards; the air still relative to the payload in one
+/// lane only).
+#[cfg(test)]
+mod lane_tests {
+    use super::*;
+    use crate::exercise::Exercise;
+    use crate::forces::AirVelocity;
+    use crate::lanes::Lanes;
+    use crate::model::*;
+
+    const W: usize = 4;
+
+    fn gather<const N: usize>(per_lane: &[SVector<f64, N>; W]) -> SVector<Lanes<W>, N> {
+        SVector::from_fn(|i, _| Lanes(std::array::from_fn(|k| per_lane[k][i])))
+    }
+
+    fn same_bits(what: &str, lanes: Lanes<W>, k: usize, want: f64) {
+        assert_eq!(
+            lanes.0[k].to_bits(),
+            want.to_bits(),
+            "{what}, lane {k}: {} against {want}",
+            lanes.0[k]
+        );
+    }
+
+    fn check<M: Exercise<N>, const N: usize>(model: M) {
+        let moving = [
+            [0.0, 0.0, 0.3, 0.02, -0.015, 0.01],
+            [0.0, 0.0, 0.2, -0.01, 0.02, 0.004],
+            [0.0, 0.0, -0.4, 0.03, 0.01, -0.002],
+        ];
+        let offshore = M::VESSEL != VesselCoupling::FixedBase;
+        let vessels: &[[[f64; 6]; 3]] = if offshore {
+            &[moving, [[0.0; 6]; 3]]
+        } else {
+            &[[[0.0; 6]; 3]]
+        };
+        let base = model.exercise_initial();
+        let m = M::ACTUATORS.len();
+        // Lane 0 at rest, lane 1 moving forwards, lane 2 backwards, lane 3
+        // mixed; positions apart by a few hundredths.
+        let q: [SVector<f64, N>; W] = std::array::from_fn(|k| {
+            base.q + SVector::from_fn(|i, _| 0.01 * (k as f64) * (1.0 + i as f64).sin())
+        });
+        let qd: [SVector<f64, N>; W] = std::array::from_fn(|k| {
+            SVector::from_fn(|i, _| match k {
+                0 => 0.0,
+                1 => 0.05 + 0.01 * i as f64,
+                2 => -0.04 - 0.02 * i as f64,
+                _ => 0.03 * if i % 2 == 0 { 1.0 } else { -1.0 },
+            })
+        });
+        let u: [Vec<f64>; W] = std::array::from_fn(|k| {
+            (0..m)
+                .map(|j| 10.0 * (k + 1) as f64 - 3.0 * j as f64)
+                .collect()
+        });
+        let d: [SVector<f64, N>; W] =
+            std::array::from_fn(|k| SVector::from_fn(|i, _| 0.1 * (k as f64 - i as f64)));
+        for law in [
+            CoulombLaw::Sign,
+            CoulombLaw::Tanh {
+                velocity_scale: 0.02,
+            },
+        ] {
+            let friction = Friction {
+                viscous: [0.3; N],
+                coulomb: [0.7; N],
+                coulomb_law: law,
+            };
+            let wind = WindDrag {
+                payload_area_m2: 2.0,
+                air_velocity: AirVelocity::RelativeToPayload,
+                ..WindDrag::default()
+            };
+            let plant = Plant::with_forces(model.clone(), friction, wind).unwrap();
+            for vessel in vessels {
+                // On a still vessel with no wind, lane 0's payload is at
+                // rest in still air: the drag's zero-speed branch.
+                let still = vessel.iter().flatten().all(|x| *x == 0.0);
+                let wind_velocity_m_s = if still { [0.0, 0.0] } else { [4.0, -1.5] };
+                let ext = |k: usize| External::<f64, N> {
+                    vessel: *vessel,
+                    disturbance: d[k],
+                    wind_velocity_m_s,
+                };
+                let ext_l = External::<Lanes<W>, N> {
+                    vessel: vessel.map(|row| row.map(Lanes::splat)),
+                    disturbance: gather(&d),
+                    wind_velocity_m_s,
+                };
+                let (ql, qdl) = (gather(&q), gather(&qd));
+                let ul: Vec<Lanes<W>> = (0..m)
+                    .map(|j| Lanes(std::array::from_fn(|k| u[k][j])))
+                    .collect();
+                let name = format!("{} {law:?} still={still}", M::KIND);
+
+                let a = plant
+                    .acceleration_generic(&ql, &qdl, &ul, &ext_l, true)
+                    .unwrap();
+                let (terms, sway) = plant.evaluate_pass::<Lanes<W>, true>(&ql, &qdl, &ext_l.vessel);
+                let sway = sway.unwrap();
+                for k in 0..W {
+                    let want = plant
+                        .acceleration_generic(&q[k], &qd[k], &u[k], &ext(k), true)
+                        .unwrap();
+                    let (t, s) = plant.evaluate_pass::<f64, true>(&q[k], &qd[k], vessel);
+                    let s = s.unwrap();
+                    for i in 0..N {
+                        same_bits(&format!("{name} q̈[{i}]"), a[i], k, want[i]);
+                        same_bits(&format!("{name} h[{i}]"), terms.bias[i], k, t.bias[i]);
+                        for j in 0..N {
+                            same_bits(
+                                &format!("{name} M[{i},{j}]"),
+                                terms.mass_matrix[(i, j)],
+                                k,
+                                t.mass_matrix[(i, j)],
+                            );
+                        }
+                    }
+                    for c in 0..3 {
+                        same_bits(
+                            &format!("{name} ṗ[{c}]"),
+                            terms.payload_velocity[c],
+                            k,
+                            t.payload_velocity[c],
+                        );
+                    }
+                    same_bits(&format!("{name} T"), terms.kinetic, k, t.kinetic);
+                    same_bits(&format!("{name} V"), terms.potential, k, t.potential);
+                    for r in 0..2 {
+                        let (l, f) = (&sway[r], &s[r]);
+                        same_bits(&format!("{name} δ{r}"), l.re, k, f.re);
+                        same_bits(&format!("{name} δ̇{r}"), l.v1, k, f.v1);
+                        same_bits(&format!("{name} δ̈{r}"), l.v2, k, f.v2);
+                        for i in 0..N {
+                            same_bits(&format!("{name} ∂δ{r}/∂q{i}"), l.grad[i], k, f.grad[i]);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn every_lane_is_its_own_f64_pass_to_the_bit() {
+        check(LabGantry2dParams::default());
+        check(LabGantry3dParams::default());
+        check(GantryCrane2dParams::default());
+        check(GantryCrane3dParams::default());
+        check(BoomCrane2dParams::default());
+        check(BoomCrane3dParams::default());
+    }
+
+    #[test]
+    fn a_nan_in_one_lane_stays_in_it_and_fails_the_solve() {
+        let plant = Plant::new(BoomCrane3dParams::default()).unwrap();
+        let base = plant.model.exercise_initial();
+        let mut q = [base.q; W];
+        q[2][3] = f64::NAN;
+        let qd = [base.qd; W];
+        let vessel = [[0.0, 0.0, 0.3, 0.02, -0.015, 0.0], [0.0; 6], [0.0; 6]];
+        let vl = vessel.map(|row| row.map(Lanes::<W>::splat));
+        let terms = plant.inertial_terms(&gather(&q), &gather(&qd), &vl);
+        let want = plant.inertial_terms(&base.q, &base.qd, &vessel);
+        for k in [0, 1, 3] {
+            for i in 0..5 {
+                same_bits("h", terms.bias[i], k, want.bias[i]);
+            }
+        }
+        assert!(terms.bias.iter().any(|h| h.0[2].is_nan()));
+        let ext = External::<Lanes<W>, 5> {
+            vessel: vl,
+            disturbance: SVector::from_element(Lanes::splat(0.0)),
+            wind_velocity_m_s: [0.0; 2],
+        };
+        let u = [Lanes::splat(0.0); 3];
+        assert!(plant
+            .acceleration_generic(&gather(&q), &gather(&qd), &u, &ext, false)
+            .is_none());
     }
 }

@@ -535,7 +535,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     }
 
     /// The rest of [`Self::acceleration_generic`] once `M` and `h` are known.
-    fn acceleration_from_terms<S: Real>(
+    pub fn acceleration_from_terms<S: Real>(
         &self,
         terms: &InertialTerms<S, N>,
         q: &SVector<S, N>,

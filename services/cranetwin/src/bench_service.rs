@@ -188,6 +188,9 @@ pub struct PhysicsOnly {
     pub twins_per_thread: usize,
     /// Paced to the wall clock at the workers' tick (else without pause).
     pub paced: bool,
+    /// The twins stepped in groups of [`cranetwin_twin::LANES`], the
+    /// plant's stages over SIMD lanes ([`cranetwin_twin::step_lanes`]).
+    pub in_lanes: bool,
     pub seconds: f64,
     /// Steps per second over all threads.
     pub steps_per_s: f64,
@@ -215,6 +218,10 @@ pub enum ProbeMode {
     /// up to the wall clock (from its own start), then asleep until the
     /// next tick.
     Paced,
+    /// As `Flat`, the twins in groups of [`cranetwin_twin::LANES`]
+    /// stepped together ([`cranetwin_twin::step_lanes`]): what lanes would
+    /// give the workers. The service does not group twins yet.
+    FlatInLanes,
 }
 
 /// Steps fresh copies of `scenario_path`'s run on one thread per core for
@@ -253,11 +260,45 @@ pub fn physics_only(
                 loop {
                     let visit = Instant::now();
                     let now_s = start.elapsed().as_secs_f64();
-                    for twin in twins.iter_mut() {
+                    if mode == ProbeMode::FlatInLanes {
+                        use cranetwin_twin::{step_lanes, StepStatus, TwinStepper, LANES};
+                        let mut groups = twins.chunks_exact_mut(LANES);
+                        for group in &mut groups {
+                            for _ in 0..steps_per_visit {
+                                // The group's runs and rows as arrays, without
+                                // allocating on the stepping path.
+                                let mut it = group.iter_mut();
+                                let mut rows: [Option<&mut [f64]>; LANES] = Default::default();
+                                let mut runs: [&mut dyn TwinStepper; LANES] =
+                                    std::array::from_fn(|k| {
+                                        let twin = it.next().expect("a full group");
+                                        rows[k] = Some(&mut twin.1[..]);
+                                        &mut *twin.0 as &mut dyn TwinStepper
+                                    });
+                                let mut rows = rows.map(|r| r.expect("filled with the runs"));
+                                let step = step_lanes(&mut runs, &mut rows);
+                                steps += LANES as u64;
+                                for (twin, status) in group.iter_mut().zip(step.status) {
+                                    match status {
+                                        StepStatus::Continue => {}
+                                        StepStatus::Finished => *twin = fresh()?,
+                                        StepStatus::Faulted => anyhow::bail!(
+                                            "the bench scenario faulted: {:?}",
+                                            twin.0.fault()
+                                        ),
+                                    }
+                                }
+                            }
+                        }
+                        if !groups.into_remainder().is_empty() {
+                            anyhow::bail!("twins per thread must be a multiple of {LANES}");
+                        }
+                    }
+                    for twin in twins.iter_mut().filter(|_| mode != ProbeMode::FlatInLanes) {
                         let mut k = 0;
                         loop {
                             let due = match mode {
-                                ProbeMode::Flat => k < steps_per_visit,
+                                ProbeMode::Flat | ProbeMode::FlatInLanes => k < steps_per_visit,
                                 ProbeMode::Paced => twin.0.t() <= now_s - twin.2,
                             };
                             if !due {
@@ -282,7 +323,7 @@ pub fn physics_only(
                     }
                     match mode {
                         // The clock is read about once per 1 000 steps.
-                        ProbeMode::Flat => {
+                        ProbeMode::Flat | ProbeMode::FlatInLanes => {
                             if steps >= next_clock {
                                 next_clock = steps + 1000;
                                 if start.elapsed() >= span {
@@ -321,6 +362,7 @@ pub fn physics_only(
         threads,
         twins_per_thread,
         paced: mode == ProbeMode::Paced,
+        in_lanes: mode == ProbeMode::FlatInLanes,
         seconds,
         steps_per_s: steps as f64 / seconds,
         load: busy.as_secs_f64() / walls.as_secs_f64(),

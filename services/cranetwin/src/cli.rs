@@ -295,6 +295,16 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             eprintln!("{}", serde_json::to_string(&interleaved)?);
             let paced = physics_only(&scenario, probe_seconds, per_thread, ProbeMode::Paced)?;
             eprintln!("{}", serde_json::to_string(&paced)?);
+            // The same twins in groups stepped over lanes (the service does
+            // not group them yet).
+            let lanes = cranetwin_twin::LANES;
+            let in_lanes = physics_only(
+                &scenario,
+                probe_seconds,
+                per_thread.div_ceil(lanes) * lanes,
+                ProbeMode::FlatInLanes,
+            )?;
+            eprintln!("{}", serde_json::to_string(&in_lanes)?);
             let points = crate::bench_service::capacity(&scenario, &twins, seconds, workers)?;
             // The largest count that kept real time (by each criterion),
             // among those tried.
@@ -306,6 +316,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 "physics_only": physics,
                 "physics_interleaved": interleaved,
                 "physics_paced": paced,
+                "physics_interleaved_in_lanes": in_lanes,
                 "largest_twins_keeping_real_time": largest(|p| p.keeps_real_time),
                 "largest_twins_strict": largest(|p| p.strict_keeps_real_time),
                 "largest_twins_fresh": largest(|p| p.fresh_keeps_real_time),

@@ -18,8 +18,11 @@ use cranetwin_dynamics::vessel::{VesselMotion, VesselState};
 use cranetwin_dynamics::Environment;
 
 use crate::build::{self, BoxedProfile, BuildError};
+
+mod lanes;
 use crate::scenario::{PayloadChange, ReferenceSpec, Scenario};
 use crate::track::{Between, TrackReject, TrackSample, VesselTrack};
+pub use lanes::{step_lanes, LaneStep, LANES};
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum RunError {
@@ -341,6 +344,8 @@ pub trait TwinStepper: Send {
     /// Stops the run at the current time with a fault (a feed gone stale, a
     /// cancellation the owner wants recorded as a fault).
     fn fail(&mut self, reason: String);
+    /// The run as `Any`, for [`step_lanes`] to find runs of one model.
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any;
 }
 
 /// Why a motion sample was not taken.
@@ -394,6 +399,27 @@ struct Stepper<M: CraneModel<N>, const N: usize> {
     share_terms: bool,
     /// The environment of the last integration stage, and its time.
     carried: Option<(f64, Environment<N>)>,
+}
+
+/// A step prepared up to its integration ([`Stepper::prepare`]). It lives
+/// on the stack for one step; boxing the large variant would allocate on
+/// every step.
+#[allow(clippy::large_enum_variant)]
+enum Prepared<const N: usize> {
+    /// The run ended at this row (finished, or faulted before integrating).
+    Ended(StepStatus),
+    /// The plant is to be stepped from `t`.
+    Integrate(Pending<N>),
+}
+
+/// What the integration of a prepared step starts from: its time, the
+/// environment there, and whether the controller's `M` and `h` at the
+/// sampled state serve the first stage (they stay where the controller
+/// keeps them: a copy is 400 bytes a step).
+struct Pending<const N: usize> {
+    t: f64,
+    env: Environment<N>,
+    first_from_controller: bool,
 }
 
 impl<M: CraneModel<N>, const N: usize> Stepper<M, N>
@@ -569,32 +595,20 @@ where
         })
     }
 
-    fn environment(exo: &Exogenous<N>, live: &Option<LiveFeed>, t: f64) -> Environment<N> {
-        let mut env = exo.at(t);
-        if let Some(feed) = live {
-            env.vessel = feed.track.state_at(t);
-        }
-        env
-    }
-}
-
-impl<M: CraneModel<N>, const N: usize> TwinStepper for Stepper<M, N>
-where
-    Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,
-{
-    fn layout(&self) -> &Layout {
-        &self.layout
-    }
-
-    fn step(&mut self, row: &mut [f64]) -> StepStatus {
+    /// Everything of a step up to the integration: the run's end, payload
+    /// changes, the feed's staleness, the references, the controller's
+    /// sample, and the row at `t`. What is left is the plant's RK4 step
+    /// from `t`, by [`Self::integrate`] or, for a group of runs, over
+    /// lanes ([`lanes`]).
+    fn prepare(&mut self, row: &mut [f64]) -> Prepared<N> {
         let t = self.k as f64 * self.h;
         if self.ended {
             // Past the end: repeat nothing, say why it ended.
-            return if self.fault.is_some() {
+            return Prepared::Ended(if self.fault.is_some() {
                 StepStatus::Faulted
             } else {
                 StepStatus::Finished
-            };
+            });
         }
         while self.next_change < self.changes.len() && self.changes[self.next_change].t_s <= t {
             // Validated in `new`.
@@ -693,24 +707,42 @@ where
         }
         if self.fault.is_some() {
             self.ended = true;
-            return StepStatus::Faulted;
+            return Prepared::Ended(StepStatus::Faulted);
         }
         if self.k == self.steps {
             self.ended = true;
-            return StepStatus::Finished;
+            return Prepared::Ended(StepStatus::Finished);
         }
+        let first_from_controller = self.share_terms
+            && self
+                .ctl
+                .law()
+                .inertial_terms()
+                .is_some_and(|s| s.belong_to(&m));
+        Prepared::Integrate(Pending {
+            t,
+            env,
+            first_from_controller,
+        })
+    }
+
+    /// The plant's RK4 step from a prepared step's `t`, with the
+    /// controller's hold.
+    fn integrate(&mut self, pending: Pending<N>) -> StepStatus {
+        let Pending {
+            t,
+            env,
+            first_from_controller,
+        } = pending;
+        let mut first = self
+            .ctl
+            .law()
+            .inertial_terms()
+            .filter(|_| first_from_controller)
+            .map(|s| &s.terms);
         // The first RK4 stage is at t: start from the environment just
         // computed; the two mid-point stages share one evaluation.
         let (exo, live, plant, u_held) = (&self.exo, &self.live, &self.plant, &self.u_held);
-        let mut first = if self.share_terms {
-            self.ctl
-                .law()
-                .inertial_terms()
-                .filter(|s| s.belong_to(&m))
-                .map(|s| s.terms)
-        } else {
-            None
-        };
         let (q0, qd0) = (self.state.q, self.state.qd);
         let mut cached = (t, env);
         let mut system = |ts: f64, q: &SVector<f64, N>, qd: &SVector<f64, N>| {
@@ -719,7 +751,7 @@ where
             }
             // The first stage is at the sampled state exactly.
             let terms = first.take().filter(|_| ts == t && *q == q0 && *qd == qd0);
-            plant.acceleration_given(ts, q, qd, u_held, &cached.1, terms.as_ref())
+            plant.acceleration_given(ts, q, qd, u_held, &cached.1, terms)
         };
         let stepped = Rk4.step(&mut system, t, self.h, &mut self.state);
         self.carried = Some(cached);
@@ -733,6 +765,30 @@ where
         }
         self.k += 1;
         StepStatus::Continue
+    }
+
+    fn environment(exo: &Exogenous<N>, live: &Option<LiveFeed>, t: f64) -> Environment<N> {
+        let mut env = exo.at(t);
+        if let Some(feed) = live {
+            env.vessel = feed.track.state_at(t);
+        }
+        env
+    }
+}
+
+impl<M: CraneModel<N>, const N: usize> TwinStepper for Stepper<M, N>
+where
+    Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,
+{
+    fn layout(&self) -> &Layout {
+        &self.layout
+    }
+
+    fn step(&mut self, row: &mut [f64]) -> StepStatus {
+        match self.prepare(row) {
+            Prepared::Ended(status) => status,
+            Prepared::Integrate(pending) => self.integrate(pending),
+        }
     }
 
     fn t(&self) -> f64 {
@@ -792,6 +848,10 @@ where
 
     fn feed_metrics(&self) -> Option<FeedMetrics> {
         self.live.as_ref().map(LiveFeed::metrics)
+    }
+
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
+        self
     }
 
     fn fail(&mut self, reason: String) {

@@ -1,0 +1,457 @@
+//! Stepping runs of one model together, the plant's RK4 stages over SIMD
+//! lanes.
+//!
+//! Each run still prepares its own step: its row, its references, its
+//! controller's sample ([`Stepper::prepare`]). Then the plant's four RK4
+//! stages of all [`LANES`] runs go through one pass over
+//! [`Lanes`](cranetwin_dynamics::lanes::Lanes), which costs about what two
+//! `f64` passes do. Every lane holds exactly the bits its run's own `f64`
+//! step gives, so grouping changes no number: the tests step runs both
+//! ways and compare every row.
+//!
+//! The lanes are taken only when nothing in the step needs a run to
+//! decide alone. Any of these makes the group step its runs one at a time,
+//! from scratch, with nothing of the lane attempt kept: a run that does not
+//! integrate this step (ended, faulted); runs of different steps; a stage
+//! that a run's own step would refuse (a state outside the model, a
+//! non-finite input or vessel, a singular mass matrix, a non-finite
+//! acceleration or state); lanes with different winds, or with a vessel
+//! angle at rest in some and not in others (the pass skips a still angle's
+//! terms only when it is still in every lane); the controller's `M` and
+//! `h` at hand for some runs and not for others. The one-at-a-time step is
+//! then the run's ordinary step, with its ordinary errors.
+
+use cranetwin_dynamics::integrate::State;
+use cranetwin_dynamics::lanes::Lanes;
+use cranetwin_dynamics::model::*;
+use cranetwin_dynamics::plant::{vessel_arrays, External, InertialTerms};
+use cranetwin_dynamics::spec::AnyPlant;
+use cranetwin_dynamics::{CraneModel, Environment, Plant};
+use nalgebra::{SMatrix, SVector};
+
+use super::{Pending, Prepared, StepStatus, Stepper, TwinStepper};
+
+/// Runs a group steps together: four, one AVX vector of `f64`.
+pub const LANES: usize = 4;
+
+/// What [`step_lanes`] did: each run's status, and whether the plant's
+/// stages ran over lanes (else one run at a time).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LaneStep {
+    pub status: [StepStatus; LANES],
+    pub in_lanes: bool,
+}
+
+type L = Lanes<LANES>;
+
+/// Steps [`LANES`] runs one step each, as [`TwinStepper::step`] would one
+/// after the other (the same rows, states and statuses, to the bit),
+/// `rows[k]` taking run `k`'s row,
+/// with the plant's RK4 stages of runs of one model over SIMD lanes when
+/// the step allows (module doc).
+pub fn step_lanes(
+    runs: &mut [&mut dyn TwinStepper; LANES],
+    rows: &mut [&mut [f64]; LANES],
+) -> LaneStep {
+    macro_rules! as_model {
+        ($($params:ty, $n:literal);* $(;)?) => {
+            $(
+                if runs.iter_mut().all(|r| r.as_any_mut().is::<Stepper<$params, $n>>()) {
+                    let typed = runs.each_mut().map(|r| {
+                        r.as_any_mut()
+                            .downcast_mut::<Stepper<$params, $n>>()
+                            .expect("checked just above")
+                    });
+                    return step_group(typed, rows);
+                }
+            )*
+        };
+    }
+    as_model!(
+        LabGantry2dParams, 2;
+        LabGantry3dParams, 4;
+        GantryCrane2dParams, 3;
+        GantryCrane3dParams, 4;
+        BoomCrane2dParams, 3;
+        BoomCrane3dParams, 5;
+    );
+    let mut k = 0;
+    LaneStep {
+        status: runs.each_mut().map(|r| {
+            let status = r.step(rows[k]);
+            k += 1;
+            status
+        }),
+        in_lanes: false,
+    }
+}
+
+fn step_group<M: CraneModel<N>, const N: usize>(
+    mut runs: [&mut Stepper<M, N>; LANES],
+    rows: &mut [&mut [f64]; LANES],
+) -> LaneStep
+where
+    Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,
+{
+    let mut k = 0;
+    let prepared = runs.each_mut().map(|r| {
+        let p = r.prepare(rows[k]);
+        k += 1;
+        p
+    });
+    if prepared.iter().all(|p| matches!(p, Prepared::Integrate(_))) {
+        let pending = prepared.map(|p| match p {
+            Prepared::Integrate(p) => p,
+            Prepared::Ended(_) => unreachable!("all integrate"),
+        });
+        if let Some(done) = integrate_lanes(&runs, &pending) {
+            for (run, (state, carried)) in runs.iter_mut().zip(done) {
+                run.state = state;
+                run.carried = Some(carried);
+                run.k += 1;
+            }
+            return LaneStep {
+                status: [StepStatus::Continue; LANES],
+                in_lanes: true,
+            };
+        }
+        let mut pending = pending.map(Some);
+        let mut k = 0;
+        return LaneStep {
+            status: runs.each_mut().map(|r| {
+                let p = pending[k].take().expect("one each");
+                k += 1;
+                r.integrate(p)
+            }),
+            in_lanes: false,
+        };
+    }
+    let mut prepared = prepared.map(Some);
+    let mut k = 0;
+    LaneStep {
+        status: runs.each_mut().map(|r| {
+            let p = prepared[k].take().expect("one each");
+            k += 1;
+            match p {
+                Prepared::Ended(status) => status,
+                Prepared::Integrate(p) => r.integrate(p),
+            }
+        }),
+        in_lanes: false,
+    }
+}
+
+/// The group's RK4 step over lanes, the same operations in the same order
+/// as `Rk4::step` and `Plant::acceleration_given` per lane: each run's new
+/// state and the environment of its last stage, or `None` (nothing
+/// changed) where a run must step alone.
+#[allow(clippy::type_complexity)]
+fn integrate_lanes<M: CraneModel<N>, const N: usize>(
+    runs: &[&mut Stepper<M, N>; LANES],
+    pending: &[Pending<N>; LANES],
+) -> Option<[(State<N>, (f64, Environment<N>)); LANES]>
+where
+    Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,
+{
+    let h = runs[0].h;
+    if runs.iter().any(|r| r.h != h) {
+        return None;
+    }
+    let first_terms = pending.iter().filter(|p| p.first_from_controller).count();
+    if first_terms != 0 && first_terms != LANES {
+        return None;
+    }
+    let inputs = M::ACTUATORS.len();
+    if runs.iter().any(|r| !r.u_held.iter().all(|v| v.is_finite())) {
+        return None;
+    }
+    let u: Vec<L> = (0..inputs)
+        .map(|j| Lanes(std::array::from_fn(|k| runs[k].u_held[j])))
+        .collect();
+    let lanes_of = |v: [SVector<f64, N>; LANES]| -> SVector<L, N> {
+        SVector::from_fn(|i, _| Lanes(std::array::from_fn(|k| v[k][i])))
+    };
+    let lane_of = |v: &SVector<L, N>, k: usize| -> SVector<f64, N> { v.map(|x| x.0[k]) };
+    let t: [f64; LANES] = std::array::from_fn(|k| pending[k].t);
+
+    // One stage at the lanes' times `ts` and states, in `envs`.
+    let stage = |ts: [f64; LANES],
+                 q: &SVector<L, N>,
+                 qd: &SVector<L, N>,
+                 envs: &[Environment<N>; LANES],
+                 terms: Option<InertialTerms<L, N>>|
+     -> Option<SVector<L, N>> {
+        let plant = &runs[0].plant;
+        let wind = envs[0].wind_velocity_m_s;
+        let mut vessels = [[[0.0; 6]; 3]; LANES];
+        for k in 0..LANES {
+            runs[k]
+                .plant
+                .check_state(ts[k], &lane_of(q, k), &lane_of(qd, k))
+                .ok()?;
+            if envs[k].wind_velocity_m_s != wind {
+                return None;
+            }
+            vessels[k] = vessel_arrays(
+                &runs[k]
+                    .plant
+                    .effective_vessel(ts[k], &envs[k].vessel)
+                    .ok()?,
+            );
+        }
+        // The pass masks a vessel angle at rest in every lane; the f64
+        // pass of a run masks it when at rest in that run. Alike only if
+        // the lanes agree.
+        let still = |v: &[[f64; 6]; 3], i: usize| (0..3).all(|r| v[r][i] == 0.0);
+        for i in 3..6 {
+            if vessels.iter().any(|v| still(v, i) != still(&vessels[0], i)) {
+                return None;
+            }
+        }
+        let ext = External::<L, N> {
+            vessel: std::array::from_fn(|r| {
+                std::array::from_fn(|i| Lanes(std::array::from_fn(|k| vessels[k][r][i])))
+            }),
+            disturbance: lanes_of(std::array::from_fn(|k| SVector::from(envs[k].disturbance))),
+            wind_velocity_m_s: wind,
+        };
+        let qdd = match terms {
+            Some(terms) => plant.acceleration_from_terms(&terms, q, qd, &u, &ext, true),
+            None => plant.acceleration_generic(q, qd, &u, &ext, true),
+        }?;
+        qdd.iter()
+            .all(|a| a.0.iter().all(|x| x.is_finite()))
+            .then_some(qdd)
+    };
+
+    let q = lanes_of(std::array::from_fn(|k| runs[k].state.q));
+    let v = lanes_of(std::array::from_fn(|k| runs[k].state.qd));
+    let envs1: [Environment<N>; LANES] = std::array::from_fn(|k| pending[k].env);
+    let terms1 = if first_terms == LANES {
+        let mut terms = [None; LANES];
+        for (k, run) in runs.iter().enumerate() {
+            terms[k] = Some(&run.ctl.law().inertial_terms()?.terms);
+        }
+        Some(gather_terms(terms.map(|t| t.expect("every lane's terms"))))
+    } else {
+        None
+    };
+    let a1 = stage(t, &q, &v, &envs1, terms1)?;
+    let half = 0.5 * h;
+    let half_l = L::splat(half);
+    let q2 = q + v * half_l;
+    let v2 = v + a1 * half_l;
+    let t_half: [f64; LANES] = std::array::from_fn(|k| t[k] + half);
+    // As the f64 step caches it: a stage at the time of the one before
+    // takes that stage's environment.
+    let env_at = |k: usize, ts: f64, before: (f64, &Environment<N>)| {
+        if ts == before.0 {
+            *before.1
+        } else {
+            Stepper::<M, N>::environment(&runs[k].exo, &runs[k].live, ts)
+        }
+    };
+    let envs2: [Environment<N>; LANES] =
+        std::array::from_fn(|k| env_at(k, t_half[k], (t[k], &envs1[k])));
+    let a2 = stage(t_half, &q2, &v2, &envs2, None)?;
+    let q3 = q + v2 * half_l;
+    let v3 = v + a2 * half_l;
+    let a3 = stage(t_half, &q3, &v3, &envs2, None)?;
+    let h_l = L::splat(h);
+    let q4 = q + v3 * h_l;
+    let v4 = v + a3 * h_l;
+    let t_end: [f64; LANES] = std::array::from_fn(|k| t[k] + h);
+    let envs4: [Environment<N>; LANES] =
+        std::array::from_fn(|k| env_at(k, t_end[k], (t_half[k], &envs2[k])));
+    let a4 = stage(t_end, &q4, &v4, &envs4, None)?;
+    let sixth = L::splat(h / 6.0);
+    let two = L::splat(2.0);
+    let q_new = q + (v + (v2 + v3) * two + v4) * sixth;
+    let v_new = v + (a1 + (a2 + a3) * two + a4) * sixth;
+    let finite = |x: &SVector<L, N>| x.iter().all(|l| l.0.iter().all(|x| x.is_finite()));
+    if !(finite(&q_new) && finite(&v_new)) {
+        return None;
+    }
+    Some(std::array::from_fn(|k| {
+        (
+            State {
+                q: lane_of(&q_new, k),
+                qd: lane_of(&v_new, k),
+            },
+            (t_end[k], envs4[k]),
+        )
+    }))
+}
+
+/// The controllers' `M` and `h` of the lanes' runs, as one set over lanes.
+fn gather_terms<const N: usize>(terms: [&InertialTerms<f64, N>; LANES]) -> InertialTerms<L, N> {
+    let lanes = |f: &dyn Fn(&InertialTerms<f64, N>) -> f64| -> L {
+        Lanes(std::array::from_fn(|k| f(terms[k])))
+    };
+    InertialTerms {
+        mass_matrix: SMatrix::from_fn(|i, j| lanes(&|t| t.mass_matrix[(i, j)])),
+        bias: SVector::from_fn(|i, _| lanes(&|t| t.bias[i])),
+        payload_jacobian: SMatrix::from_fn(|i, j| lanes(&|t| t.payload_jacobian[(i, j)])),
+        payload_velocity: std::array::from_fn(|c| lanes(&|t| t.payload_velocity[c])),
+        kinetic: lanes(&|t| t.kinetic),
+        potential: lanes(&|t| t.potential),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run::stepper;
+    use crate::scenario::Scenario;
+
+    fn scenario(path: &str, edit: impl Fn(&mut serde_json::Value)) -> Scenario {
+        let file = format!("{}/../../{path}", env!("CARGO_MANIFEST_DIR"));
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&file).expect(&file)).expect(&file);
+        edit(&mut v);
+        serde_json::from_value(v).expect(path)
+    }
+
+    /// Nudges coordinate `i` of the initial state.
+    fn start_at(v: &mut serde_json::Value, i: usize, dq: f64) {
+        let q = &mut v["initial"]["q"][i];
+        *q = (q.as_f64().unwrap() + dq).into();
+    }
+
+    /// Steps the four scenarios alone and as a group (run `k` first alone
+    /// for `offsets[k]` steps, so that the lanes are at different times),
+    /// `steps` times, and compares every row and status to the bit.
+    /// Returns how many group steps ran in lanes, and each run's last
+    /// status.
+    fn grouped_as_alone(
+        scenarios: [Scenario; LANES],
+        offsets: [usize; LANES],
+        steps: usize,
+    ) -> (usize, [StepStatus; LANES]) {
+        let build = || {
+            scenarios
+                .each_ref()
+                .map(|s| stepper(s, None).expect("builds"))
+        };
+        let (mut alone, mut grouped) = (build(), build());
+        let width = alone[0].layout().width();
+        let mut want = vec![vec![]; LANES];
+        let mut got = vec![vec![]; LANES];
+        for k in 0..LANES {
+            for _ in 0..offsets[k] + steps {
+                let mut row = vec![0.0; alone[k].layout().width()];
+                let status = alone[k].step(&mut row);
+                want[k].push((row, status));
+            }
+            for _ in 0..offsets[k] {
+                let mut row = vec![0.0; grouped[k].layout().width()];
+                let status = grouped[k].step(&mut row);
+                got[k].push((row, status));
+            }
+        }
+        let mut in_lanes = 0;
+        let mut buf = vec![vec![0.0; width.max(64)]; LANES];
+        for _ in 0..steps {
+            // A run past its end writes no row: start each from zeros, as
+            // the alone runs' rows do.
+            buf.iter_mut().for_each(|b| b.fill(0.0));
+            let mut runs = grouped.each_mut().map(|r| &mut **r as &mut dyn TwinStepper);
+            let widths = runs.each_ref().map(|r| r.layout().width());
+            let mut rows = {
+                let mut it = buf.iter_mut();
+                std::array::from_fn(|k| &mut it.next().unwrap()[..widths[k]])
+            };
+            let step = step_lanes(&mut runs, &mut rows);
+            in_lanes += usize::from(step.in_lanes);
+            for k in 0..LANES {
+                got[k].push((rows[k].to_vec(), step.status[k]));
+            }
+        }
+        for k in 0..LANES {
+            assert_eq!(want[k].len(), got[k].len());
+            for (n, ((wr, ws), (gr, gs))) in want[k].iter().zip(&got[k]).enumerate() {
+                assert_eq!(ws, gs, "run {k}, row {n}: status");
+                for (c, (w, g)) in wr.iter().zip(gr).enumerate() {
+                    assert_eq!(
+                        w.to_bits(),
+                        g.to_bits(),
+                        "run {k}, row {n}, column {c}: {g} against {w}"
+                    );
+                }
+            }
+        }
+        (
+            in_lanes,
+            std::array::from_fn(|k| got[k].last().expect("steps").1),
+        )
+    }
+
+    const BENCH: &str = "bench/service-boom-3d-smc2.json";
+
+    #[test]
+    fn four_bench_twins_at_different_times_step_in_lanes_as_alone() {
+        let scenarios = std::array::from_fn(|k| {
+            scenario(BENCH, |v| {
+                start_at(v, 0, 0.01 * k as f64);
+                start_at(v, 3, 0.004 * k as f64 - 0.006);
+            })
+        });
+        let (in_lanes, last) = grouped_as_alone(scenarios, [0, 7, 130, 1001], 1500);
+        assert_eq!(in_lanes, 1500, "every group step in lanes");
+        assert_eq!(last, [StepStatus::Continue; LANES]);
+    }
+
+    #[test]
+    fn runs_ending_or_faulting_in_the_group_step_alone_from_then_on() {
+        // Run 1 ends after 0.2 s; run 2 swings past its limit within
+        // about 10 ms, in the middle of an RK4 stage over lanes.
+        let scenarios = [
+            scenario(BENCH, |_| {}),
+            scenario(BENCH, |v| v["duration_s"] = 0.2.into()),
+            scenario(BENCH, |v| {
+                start_at(v, 3, 1.55);
+                v["initial"]["q_dot"] = serde_json::json!([0.0, 0.0, 0.0, 2.0, 0.0]);
+            }),
+            scenario(BENCH, |v| start_at(v, 4, 0.01)),
+        ];
+        let (in_lanes, last) = grouped_as_alone(scenarios, [3, 0, 0, 11], 400);
+        assert!(in_lanes > 0 && in_lanes < 20, "{in_lanes} of 400 in lanes");
+        assert_eq!(
+            last,
+            [
+                StepStatus::Continue,
+                StepStatus::Finished,
+                StepStatus::Faulted,
+                StepStatus::Continue
+            ]
+        );
+    }
+
+    #[test]
+    fn runs_of_different_models_step_one_at_a_time() {
+        let scenarios = [
+            scenario(BENCH, |_| {}),
+            scenario("scenarios/6.3.1-smc2-gantry-3d.json", |_| {}),
+            scenario(BENCH, |_| {}),
+            scenario(BENCH, |_| {}),
+        ];
+        assert_eq!(grouped_as_alone(scenarios, [0; LANES], 50).0, 0);
+    }
+
+    #[test]
+    fn every_model_steps_in_lanes_as_alone() {
+        for path in [
+            "scenarios/4.4.4-afsmc-lab-gantry-2d.json",
+            "scenarios/4.5.4-observer-2smc-lab-gantry-3d.json",
+            "scenarios/5.3.4-mr-smc-lqr-gantry-2d.json",
+            "scenarios/6.3.1-smc2-gantry-3d-waves.json",
+            "scenarios/5.4.3-mr-smc-lmi-boom-2d-moderate-sea.json",
+            "scenarios/6.3.2-smc2-boom-3d-waves.json",
+        ] {
+            let scenarios =
+                std::array::from_fn(|k| scenario(path, |v| start_at(v, 0, 0.01 * k as f64)));
+            let (in_lanes, _) = grouped_as_alone(scenarios, [0, 3, 5, 9], 300);
+            assert!(in_lanes > 0, "{path}: no group step in lanes");
+        }
+    }
+}

@@ -1855,6 +1855,61 @@ fn a_held_up_paced_run_counts_the_time_it_was_stale() {
     assert!((0.25..1.5).contains(&stale), "{stale} s stale");
 }
 
+/// Five paced twins of one model on one worker: four of them are stepped
+/// together, the plant over SIMD lanes (`cranetwin_lane_steps_total`), and
+/// every twin's stored trajectory is the one a service stepping each twin
+/// alone (`step_in_lanes = false`) stores, byte for byte.
+#[test]
+fn paced_twins_stepped_in_lanes_store_what_they_store_alone() {
+    let trajectories = |name: &str, config: &str| -> (Vec<String>, f64) {
+        let (_dir, svc) = start_configured(name, config);
+        let motion = json!({"kind": "regular", "waves": {
+            "heave": [{"amplitude": 0.3, "angular_frequency_rad_s": 0.8}],
+            "roll": [{"amplitude": 0.02, "angular_frequency_rad_s": 0.6}]}});
+        let twins: Vec<String> = (0..5)
+            .map(|_| create_twin(&svc, &gantry_twin(motion.clone())))
+            .collect();
+        let runs: Vec<String> = twins
+            .iter()
+            .enumerate()
+            .map(|(k, twin)| {
+                start_transfer(
+                    &svc,
+                    twin,
+                    &json!({"target": {"y": 0.5 + 0.2 * k as f64},
+                            "planner": {"kind": "smooth_step", "duration_s": 1.5},
+                            "settle_s": 0.5}),
+                )
+            })
+            .collect();
+        let csv = runs
+            .iter()
+            .map(|run| {
+                let done = svc.wait_run(run, Duration::from_secs(30));
+                assert_eq!(done["status"], "finished", "{done}");
+                let r = svc.get(&format!("/api/v1/runs/{run}/trajectory?format=csv"));
+                assert_eq!(r.status, 200, "{}", r.text);
+                r.text
+            })
+            .collect();
+        // Published once a second, and when the worker runs out of runs.
+        std::thread::sleep(Duration::from_millis(1200));
+        (csv, svc.metric("cranetwin_lane_steps_total"))
+    };
+    let (grouped, lane_steps) = trajectories("lanes-on", "workers = 1\n");
+    let (alone, no_lane_steps) = trajectories("lanes-off", "workers = 1\nstep_in_lanes = false\n");
+    assert!(lane_steps > 0.0, "no step in lanes");
+    assert_eq!(no_lane_steps, 0.0);
+    for (k, (g, a)) in grouped.iter().zip(&alone).enumerate() {
+        assert!(
+            g.lines().count() > 40,
+            "twin {k}: {} rows",
+            g.lines().count()
+        );
+        assert!(g == a, "twin {k}: the trajectories differ");
+    }
+}
+
 /// A runtime for the tests' own Zenoh sessions.
 fn test_runtime() -> tokio::runtime::Runtime {
     tokio::runtime::Builder::new_multi_thread()

@@ -103,6 +103,9 @@ pub struct CapacityPoint {
     pub cpu_cores: f64,
     pub rss_mib: f64,
     pub steps_per_s: f64,
+    /// Of the steps, the share whose plant stages ran over SIMD lanes
+    /// (`cranetwin_lane_steps_total`; 0 with `--no-lanes`).
+    pub lane_step_fraction: f64,
     pub store_commit_mean_ms: f64,
     /// In the steady window, the workers' busy wall time over their
     /// count and the window (`cranetwin_worker_busy_seconds_total`):
@@ -219,8 +222,8 @@ pub enum ProbeMode {
     /// next tick.
     Paced,
     /// As `Flat`, the twins in groups of [`cranetwin_twin::LANES`]
-    /// stepped together ([`cranetwin_twin::step_lanes`]): what lanes would
-    /// give the workers. The service does not group twins yet.
+    /// stepped together ([`cranetwin_twin::step_lanes`]), as the workers
+    /// group them.
     FlatInLanes,
 }
 
@@ -389,7 +392,7 @@ fn free_port() -> anyhow::Result<u16> {
         .port())
 }
 
-fn start(dir: &Path, workers: Option<usize>) -> anyhow::Result<Child_> {
+fn start(dir: &Path, workers: Option<usize>, lanes: bool) -> anyhow::Result<Child_> {
     let zenoh = dir.join("zenoh.json5");
     let cfg = cranetwin_api::bus::peer_config(&[format!("tcp/127.0.0.1:{}", free_port()?)], &[]);
     std::fs::write(&zenoh, cfg.to_string())?;
@@ -403,6 +406,9 @@ fn start(dir: &Path, workers: Option<usize>) -> anyhow::Result<Child_> {
         .stderr(Stdio::piped());
     if let Some(w) = workers {
         cmd.args(["--workers", &w.to_string()]);
+    }
+    if !lanes {
+        cmd.arg("--no-lanes");
     }
     let mut child = cmd.spawn().context("start cranetwin serve")?;
     let stderr = child.stderr.take().context("stderr")?;
@@ -520,6 +526,7 @@ pub fn capacity(
     counts: &[usize],
     seconds: f64,
     workers: Option<usize>,
+    lanes: bool,
 ) -> anyhow::Result<Vec<CapacityPoint>> {
     let scenario: Value = serde_json::from_str(&scenario_text(scenario_path)?)?;
     let control_period_s = scenario["controller"]["period_s"].as_f64().unwrap_or(1e-3);
@@ -532,7 +539,7 @@ pub fn capacity(
         ));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir)?;
-        let svc = start(&dir, workers)?;
+        let svc = start(&dir, workers, lanes)?;
         let agent = agent();
         let mut twins = Vec::with_capacity(n);
         for _ in 0..n {
@@ -555,10 +562,9 @@ pub fn capacity(
         let mut max_stale: f64 = 0.0;
         let mut rss: f64 = 0.0;
         let ramp_s = wall0.elapsed().as_secs_f64();
-        let steps0 = metric(
-            &get_text(&agent, &format!("{}/metrics", svc.base))?,
-            "cranetwin_steps_total",
-        );
+        let m0 = get_text(&agent, &format!("{}/metrics", svc.base))?;
+        let steps0 = metric(&m0, "cranetwin_steps_total");
+        let lane_steps0 = metric(&m0, "cranetwin_lane_steps_total");
         // The steady window: from 2 s after the last transfer started to
         // 1 s before the first one ends, all twins running.
         let (steady_from, steady_to) = (ramp_s + 2.0, seconds - 1.0);
@@ -620,6 +626,7 @@ pub fn capacity(
         let m = get_text(&agent, &format!("{}/metrics", svc.base))?;
         let late = metric(&m, "cranetwin_late_batches_total") as u64;
         let steps = metric(&m, "cranetwin_steps_total") - steps0;
+        let lane_steps = metric(&m, "cranetwin_lane_steps_total") - lane_steps0;
         let commits = metric(&m, "cranetwin_store_commit_seconds_count");
         let commit_sum = metric(&m, "cranetwin_store_commit_seconds_sum");
         let mut faulted = 0;
@@ -678,6 +685,7 @@ pub fn capacity(
             cpu_cores: (cpu1 - cpu0) / wall,
             rss_mib: rss,
             steps_per_s: steps / wall,
+            lane_step_fraction: if steps > 0.0 { lane_steps / steps } else { 0.0 },
             store_commit_mean_ms: if commits > 0.0 {
                 commit_sum / commits * 1e3
             } else {
@@ -729,7 +737,7 @@ pub fn trajectory_fetch(seconds: f64, repeats: usize) -> anyhow::Result<FetchRep
     let dir = std::env::temp_dir().join(format!("cranetwin-bench-fetch-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir)?;
-    let svc = start(&dir, None)?;
+    let svc = start(&dir, None, true)?;
     let agent = agent();
     // The 2-D offshore gantry under PID holding its load on the thesis's
     // chapter-5 sea, 1 ms steps, every 50th step stored.

@@ -137,9 +137,13 @@ pub enum BenchCommand {
         /// hiccups (half of it), and the scenario stepped without the
         /// service on every core (all of it), once with one twin per core,
         /// then with the largest count's twins visited in turn, without
-        /// pause and paced as the workers pace them.
+        /// pause and paced as the workers pace them, then those in groups
+        /// stepped over SIMD lanes.
         #[arg(long, default_value_t = 10.0)]
         probe_seconds: f64,
+        /// Start the service with `--no-lanes`: every twin stepped alone.
+        #[arg(long)]
+        no_lanes: bool,
     },
     /// Trajectory fetch over HTTP: a run of SECONDS stored at 20 Hz, then
     /// fetched decimated to 2,000 points, in full as JSON and as CSV.
@@ -274,6 +278,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             seconds,
             workers,
             probe_seconds,
+            no_lanes,
         }) => {
             if !(seconds.is_finite() && seconds >= 2.0) {
                 anyhow::bail!("--seconds must be at least 2, got {seconds}");
@@ -295,8 +300,8 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             eprintln!("{}", serde_json::to_string(&interleaved)?);
             let paced = physics_only(&scenario, probe_seconds, per_thread, ProbeMode::Paced)?;
             eprintln!("{}", serde_json::to_string(&paced)?);
-            // The same twins in groups stepped over lanes (the service does
-            // not group them yet).
+            // The same twins in groups stepped over lanes, as the workers
+            // step them (without --no-lanes).
             let lanes = cranetwin_twin::LANES;
             let in_lanes = physics_only(
                 &scenario,
@@ -305,7 +310,8 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 ProbeMode::FlatInLanes,
             )?;
             eprintln!("{}", serde_json::to_string(&in_lanes)?);
-            let points = crate::bench_service::capacity(&scenario, &twins, seconds, workers)?;
+            let points =
+                crate::bench_service::capacity(&scenario, &twins, seconds, workers, !no_lanes)?;
             // The largest count that kept real time (by each criterion),
             // among those tried.
             let largest = |ok: fn(&crate::bench_service::CapacityPoint) -> bool| {

@@ -14,7 +14,7 @@ use serde::Deserialize;
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct ServeArgs {
     /// A TOML file with any of: listen, db, zenoh_config, token, workers,
-    /// max_body_bytes, header_read_timeout_s, max_connections,
+    /// step_in_lanes, max_body_bytes, header_read_timeout_s, max_connections,
     /// max_connections_per_client, max_simulations, max_twins,
     /// trajectory_budget_values.
     #[arg(long)]
@@ -32,6 +32,10 @@ pub struct ServeArgs {
     /// Worker threads stepping the twins [default: one per core].
     #[arg(long)]
     pub workers: Option<usize>,
+    /// Step every twin alone, never four of one model together over SIMD
+    /// lanes (the same numbers either way; lanes are faster).
+    #[arg(long)]
+    pub no_lanes: bool,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -42,6 +46,7 @@ struct FileConfig {
     zenoh_config: Option<PathBuf>,
     token: Option<String>,
     workers: Option<usize>,
+    step_in_lanes: Option<bool>,
     max_body_bytes: Option<usize>,
     header_read_timeout_s: Option<f64>,
     max_connections: Option<usize>,
@@ -60,6 +65,10 @@ pub struct ServeConfig {
     /// Bearer token for mutating requests; required beyond loopback.
     pub token: Option<String>,
     pub workers: usize,
+    /// Workers step paced twins of one model four at a time, the plant
+    /// over SIMD lanes (`cranetwin_twin::step_lanes`); the same numbers as
+    /// alone.
+    pub step_in_lanes: bool,
     pub max_body_bytes: usize,
     /// Time a client has to send a request's headers (serve/http.rs).
     pub header_read_timeout: Duration,
@@ -201,6 +210,7 @@ impl ServeConfig {
             zenoh_config,
             token,
             workers,
+            step_in_lanes: !args.no_lanes && file.step_in_lanes.unwrap_or(true),
             max_body_bytes: file.max_body_bytes.unwrap_or(DEFAULT_MAX_BODY),
             header_read_timeout: Duration::from_secs_f64(header_read_timeout_s),
             max_connections,

@@ -130,7 +130,7 @@ async fn run(config: ServeConfig) -> anyhow::Result<()> {
 
     let (ended_tx, ended_rx) = mpsc::unbounded_channel();
     let sinks = Sinks::new(writer.clone(), bus_handle.clone(), ended_tx);
-    let scheduler = Scheduler::start(config.workers, sinks);
+    let scheduler = Scheduler::start(config.workers, config.step_in_lanes, sinks);
     // The workers and SQLite keep their priority; HTTP, Zenoh and the
     // writer task yield to them (serve/priority.rs).
     priority::lower_all_but(&[scheduler::WORKER_THREAD_PREFIX, priority::KEEP_SQLITE]);

@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 use cranetwin_api::feed::MotionSample;
 use cranetwin_api::rest::{Pace, TwinState};
 use cranetwin_twin::metrics::MetricsAccumulator;
-use cranetwin_twin::{FeedInput, StepStatus, TwinStepper};
+use cranetwin_twin::{step_lanes, FeedInput, StepStatus, TwinStepper, LANES};
 
 use super::bus::{BusHandle, BusMsg};
 use super::recorded;
@@ -62,6 +62,9 @@ pub struct RunEnded {
 #[derive(Debug)]
 pub struct SchedulerStats {
     pub steps: AtomicU64,
+    /// Of `steps`, those whose plant stages ran over SIMD lanes with three
+    /// other runs' ([`cranetwin_twin::step_lanes`]).
+    pub lane_steps: AtomicU64,
     /// Largest lag of a paced run behind the wall clock after its batch,
     /// in the last second (ns), one slot per worker: below a control
     /// period, it keeps real time. Read through [`Self::max_lag_s`].
@@ -95,6 +98,7 @@ impl Default for SchedulerStats {
     fn default() -> Self {
         Self {
             steps: AtomicU64::new(0),
+            lane_steps: AtomicU64::new(0),
             max_lag_ns: [const { AtomicU64::new(0) }; GAUGE_SLOTS],
             max_stale_ns: [const { AtomicU64::new(0) }; GAUGE_SLOTS],
             late_batches: AtomicU64::new(0),
@@ -143,6 +147,7 @@ struct WindowStats {
     /// Twin-seconds spent stale before the visits of this window.
     stale: f64,
     steps: u64,
+    lane_steps: u64,
     busy: Duration,
 }
 
@@ -159,6 +164,7 @@ impl WindowStats {
         st.stale_ns
             .fetch_add((self.stale * 1e9) as u64, Ordering::Relaxed);
         st.steps.fetch_add(self.steps, Ordering::Relaxed);
+        st.lane_steps.fetch_add(self.lane_steps, Ordering::Relaxed);
         st.busy_ns.fetch_add(
             u64::try_from(self.busy.as_nanos()).unwrap_or(u64::MAX),
             Ordering::Relaxed,
@@ -289,7 +295,9 @@ pub struct Scheduler {
 }
 
 impl Scheduler {
-    pub fn start(workers: usize, sinks: Sinks) -> Self {
+    /// `workers` threads; with `lanes`, each steps runs of one model four
+    /// at a time where it can ([`advance_group`]).
+    pub fn start(workers: usize, lanes: bool, sinks: Sinks) -> Self {
         let shutdown = Arc::new(AtomicBool::new(false));
         let mut senders = Vec::new();
         let mut threads = Vec::new();
@@ -301,7 +309,7 @@ impl Scheduler {
             threads.push(
                 std::thread::Builder::new()
                     .name(format!("{WORKER_THREAD_PREFIX}-{w}"))
-                    .spawn(move || worker(w, rx, sinks, shutdown))
+                    .spawn(move || worker(w, lanes, rx, sinks, shutdown))
                     .expect("spawn a worker thread"),
             );
         }
@@ -336,7 +344,13 @@ impl Scheduler {
     }
 }
 
-fn worker(index: usize, rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<AtomicBool>) {
+fn worker(
+    index: usize,
+    lanes: bool,
+    rx: mpsc::Receiver<Job>,
+    sinks: Sinks,
+    shutdown: Arc<AtomicBool>,
+) {
     let mut jobs: Vec<Job> = Vec::new();
     let mut lag_window = Instant::now();
     let mut window = WindowStats::default();
@@ -392,6 +406,10 @@ fn worker(index: usize, rx: mpsc::Receiver<Job>, sinks: Sinks, shutdown: Arc<Ato
                     i += 1;
                     continue;
                 }
+                if lanes && pass == Pace::Realtime && groupable(&jobs, i) {
+                    i += visit_group(&mut jobs, i, &sinks, &mut window);
+                    continue;
+                }
                 if visit(&mut jobs, i, fast_slice, &sinks, &mut window) {
                     i += 1;
                 }
@@ -437,46 +455,173 @@ fn visit(
     let status = match stepped {
         Ok(s) => s,
         Err(panic) => {
-            let what = panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_default();
+            let what = panic_text(&panic);
             let job = jobs.swap_remove(i);
             let reason = format!("internal error: the run panicked ({what})");
             finish(job, StoredStatus::Faulted, Some(reason), sinks);
             return false;
         }
     };
-    match status {
-        StepStatus::Continue => true,
-        StepStatus::Finished => {
+    match ending(&jobs[i], status) {
+        None => true,
+        Some((status, reason)) => {
             let job = jobs.swap_remove(i);
-            finish(job, StoredStatus::Finished, None, sinks);
-            false
-        }
-        StepStatus::Faulted => {
-            let job = jobs.swap_remove(i);
-            let invalid = job.run.invalid_since_usable.load(Ordering::Relaxed);
-            let reason = job.stepper.fault().map(|f| {
-                let mut r = format!("t = {:.3} s: {}", f.t_s, f.reason);
-                if invalid > 0 && f.reason.starts_with("feed: ") {
-                    // Samples came, but the sensor said not to use them.
-                    r.push_str(&format!(
-                        "; the sensor marked the last {invalid} samples invalid"
-                    ));
-                }
-                r
-            });
-            finish(job, StoredStatus::Faulted, reason, sinks);
+            finish(job, status, reason, sinks);
             false
         }
     }
 }
 
-/// Steps one run for this tick: a paced run up to the wall clock, a fast
-/// one for `fast_slice` (at least 8 steps; the clock is read every 8).
-fn advance(job: &mut Job, sinks: &Sinks, w: &mut WindowStats, fast_slice: Duration) -> StepStatus {
+/// Whether the four runs from `i` are paced runs the worker may visit as
+/// a group: none cancelled (a cancelled run ends alone in its visit).
+/// Runs of different models in a group are stepped one at a time by
+/// [`step_lanes`] itself.
+fn groupable(jobs: &[Job], i: usize) -> bool {
+    jobs.get(i..i + LANES).is_some_and(|group| {
+        group
+            .iter()
+            .all(|j| j.run.pace == Pace::Realtime && !j.run.cancel.load(Ordering::Acquire))
+    })
+}
+
+/// The turn of the four runs from `i` in a tick ([`advance_group`]); the
+/// runs that ended are finished and removed, in order. Returns how many
+/// of the four are still in `jobs` (the next run to visit is at `i` plus
+/// that).
+fn visit_group(jobs: &mut Vec<Job>, i: usize, sinks: &Sinks, w: &mut WindowStats) -> usize {
+    let group: &mut [Job; LANES] = (&mut jobs[i..i + LANES])
+        .try_into()
+        .expect("groupable checked the length");
+    let stepped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        advance_group(group.each_mut(), sinks, w)
+    }));
+    let ended: [Option<(StoredStatus, Option<String>)>; LANES] = match stepped {
+        Ok(status) => {
+            let mut k = 0;
+            status.map(|s| {
+                let end = ending(&group[k], s);
+                k += 1;
+                end
+            })
+        }
+        // Which of the four panicked is not known: all four end, faulted.
+        Err(panic) => {
+            let what = panic_text(&panic);
+            std::array::from_fn(|_| {
+                let reason =
+                    format!("internal error: a run of its group of {LANES} panicked ({what})");
+                Some((StoredStatus::Faulted, Some(reason)))
+            })
+        }
+    };
+    let mut kept = LANES;
+    for (k, end) in ended.into_iter().enumerate().rev() {
+        if let Some((status, reason)) = end {
+            // `remove`, not `swap_remove`: the runs after them keep their
+            // order, and with it their groups.
+            let job = jobs.remove(i + k);
+            finish(job, status, reason, sinks);
+            kept -= 1;
+        }
+    }
+    kept
+}
+
+/// How a run that stepped to `status` ends, if it does.
+fn ending(job: &Job, status: StepStatus) -> Option<(StoredStatus, Option<String>)> {
+    match status {
+        StepStatus::Continue => None,
+        StepStatus::Finished => Some((StoredStatus::Finished, None)),
+        StepStatus::Faulted => Some((StoredStatus::Faulted, fault_reason(job))),
+    }
+}
+
+/// The fault of a faulted run as stored: its time and reason.
+fn fault_reason(job: &Job) -> Option<String> {
+    let invalid = job.run.invalid_since_usable.load(Ordering::Relaxed);
+    job.stepper.fault().map(|f| {
+        let mut r = format!("t = {:.3} s: {}", f.t_s, f.reason);
+        if invalid > 0 && f.reason.starts_with("feed: ") {
+            // Samples came, but the sensor said not to use them.
+            r.push_str(&format!(
+                "; the sensor marked the last {invalid} samples invalid"
+            ));
+        }
+        r
+    })
+}
+
+fn panic_text(panic: &Box<dyn std::any::Any + Send>) -> String {
+    panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_default()
+}
+
+/// Four paced runs' batches of a tick: stepped together while all four
+/// are due, the plant of runs of one model over SIMD lanes
+/// ([`step_lanes`], the same numbers as alone), then each alone up to its
+/// wall clock. A run with nothing due takes no step, as alone.
+fn advance_group(
+    mut group: [&mut Job; LANES],
+    sinks: &Sinks,
+    w: &mut WindowStats,
+) -> [StepStatus; LANES] {
+    let targets = group.each_mut().map(|job| begin(job, sinks, w));
+    let mut status = [StepStatus::Continue; LANES];
+    let mut steps = [0u64; LANES];
+    let due = |job: &Job, target: Batch| match target {
+        Batch::UpTo(target) => job.stepper.t() <= target,
+        Batch::NotDue | Batch::Fast => false,
+    };
+    while (0..LANES).all(|k| status[k] == StepStatus::Continue && due(group[k], targets[k])) {
+        let lane = {
+            let mut rows: [Option<&mut [f64]>; LANES] = Default::default();
+            let mut it = group.iter_mut();
+            let mut runs: [&mut dyn TwinStepper; LANES] = std::array::from_fn(|k| {
+                let job = it.next().expect("a group of LANES");
+                rows[k] = Some(&mut job.row[..]);
+                &mut *job.stepper
+            });
+            let mut rows = rows.map(|r| r.expect("filled with the runs"));
+            step_lanes(&mut runs, &mut rows)
+        };
+        if lane.in_lanes {
+            w.lane_steps += LANES as u64;
+        }
+        for k in 0..LANES {
+            status[k] = lane.status[k];
+            steps[k] += 1;
+            recorded_step(group[k], sinks, status[k]);
+        }
+    }
+    for k in 0..LANES {
+        while status[k] == StepStatus::Continue && due(group[k], targets[k]) {
+            status[k] = step_once(group[k], sinks);
+            steps[k] += 1;
+        }
+        if let Batch::UpTo(_) = targets[k] {
+            end_batch(group[k], w, status[k], steps[k], true);
+        }
+    }
+    status
+}
+
+/// What a run's turn in a tick is to do.
+#[derive(Debug, Clone, Copy)]
+enum Batch {
+    /// A paced run ahead of the wall clock: nothing.
+    NotDue,
+    /// A paced run: step while its time is at most this (s).
+    UpTo(f64),
+    /// A fast run: step for a slice of the tick.
+    Fast,
+}
+
+/// A batch's start: the store hand-off when due, the staleness of a paced
+/// run, and the live samples that came since its last batch.
+fn begin(job: &mut Job, sinks: &Sinks, w: &mut WindowStats) -> Batch {
     if job.last_flush.elapsed() >= FLUSH_EVERY {
         flush(job, sinks);
     }
@@ -491,14 +636,14 @@ fn advance(job: &mut Job, sinks: &Sinks, w: &mut WindowStats, fast_slice: Durati
             w.max_stale = w.max_stale.max(stale);
             if job.stepper.t() > target {
                 // Nothing due yet: no lock, no work.
-                return StepStatus::Continue;
+                return Batch::NotDue;
             }
             if stale > STALE_AFTER_S {
                 w.stale += stale - STALE_AFTER_S;
             }
-            Some(target)
+            Batch::UpTo(target)
         }
-        Pace::Fast => None,
+        Pace::Fast => Batch::Fast,
     };
     // Live samples first: the physics between now and the wall clock uses
     // them.
@@ -511,6 +656,38 @@ fn advance(job: &mut Job, sinks: &Sinks, w: &mut WindowStats, fast_slice: Durati
             let _ = job.stepper.push_motion(sample);
         }
     }
+    target
+}
+
+/// A batch's end: whether a paced run kept real time, the step count, and
+/// the run's progress.
+fn end_batch(job: &mut Job, w: &mut WindowStats, status: StepStatus, steps: u64, paced: bool) {
+    // Whether the twin keeps real time: after its batch it is less than a
+    // control period behind the wall clock.
+    if paced && status == StepStatus::Continue {
+        let lag = job.start.elapsed().as_secs_f64() - job.stepper.t();
+        w.max_lag = w.max_lag.max(lag);
+        w.batches += 1;
+        if lag > job.control_period_s {
+            w.late += 1;
+        }
+    }
+    w.steps += steps;
+    job.run
+        .progress
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .simulated_s = job.row[0];
+}
+
+/// Steps one run for this tick: a paced run up to the wall clock, a fast
+/// one for `fast_slice` (at least 8 steps; the clock is read every 8).
+fn advance(job: &mut Job, sinks: &Sinks, w: &mut WindowStats, fast_slice: Duration) -> StepStatus {
+    let target = match begin(job, sinks, w) {
+        Batch::NotDue => return StepStatus::Continue,
+        Batch::UpTo(target) => Some(target),
+        Batch::Fast => None,
+    };
     let mut status = StepStatus::Continue;
     let mut steps = 0u64;
     match target {
@@ -520,16 +697,6 @@ fn advance(job: &mut Job, sinks: &Sinks, w: &mut WindowStats, fast_slice: Durati
                 steps += 1;
                 if status != StepStatus::Continue {
                     break;
-                }
-            }
-            // Whether the twin keeps real time: after its batch it is less
-            // than a control period behind the wall clock.
-            if status == StepStatus::Continue {
-                let lag = job.start.elapsed().as_secs_f64() - job.stepper.t();
-                w.max_lag = w.max_lag.max(lag);
-                w.batches += 1;
-                if lag > job.control_period_s {
-                    w.late += 1;
                 }
             }
         }
@@ -549,12 +716,7 @@ fn advance(job: &mut Job, sinks: &Sinks, w: &mut WindowStats, fast_slice: Durati
             }
         }
     }
-    w.steps += steps;
-    job.run
-        .progress
-        .lock()
-        .unwrap_or_else(|p| p.into_inner())
-        .simulated_s = job.row[0];
+    end_batch(job, w, status, steps, target.is_some());
     status
 }
 
@@ -585,6 +747,13 @@ fn flush(job: &mut Job, sinks: &Sinks) {
 /// telemetry grid.
 fn step_once(job: &mut Job, sinks: &Sinks) -> StepStatus {
     let status = job.stepper.step(&mut job.row);
+    recorded_step(job, sinks, status);
+    status
+}
+
+/// What follows a step that wrote `job.row`: the row into the metrics,
+/// the store grid and the telemetry grid.
+fn recorded_step(job: &mut Job, sinks: &Sinks, status: StepStatus) {
     job.acc.push(&job.row);
     let k = job.k;
     job.k += 1;
@@ -595,7 +764,6 @@ fn step_once(job: &mut Job, sinks: &Sinks) -> StepStatus {
     if k.is_multiple_of(job.telemetry_every) {
         telemetry(job, sinks);
     }
-    status
 }
 
 /// A JSON array of numbers.

@@ -165,9 +165,17 @@ where
     if runs.iter().any(|r| !r.u_held.iter().all(|v| v.is_finite())) {
         return None;
     }
-    let u: Vec<L> = (0..inputs)
-        .map(|j| Lanes(std::array::from_fn(|k| runs[k].u_held[j])))
-        .collect();
+    // A model has at most one actuator per coordinate (every model here):
+    // an array, not a `Vec`, so that the step allocates nothing.
+    if inputs > N {
+        return None;
+    }
+    let u_lanes: [L; N] = std::array::from_fn(|j| {
+        Lanes(std::array::from_fn(|k| {
+            runs[k].u_held.get(j).copied().unwrap_or(0.0)
+        }))
+    });
+    let u = &u_lanes[..inputs];
     let lanes_of = |v: [SVector<f64, N>; LANES]| -> SVector<L, N> {
         SVector::from_fn(|i, _| Lanes(std::array::from_fn(|k| v[k][i])))
     };
@@ -216,8 +224,8 @@ where
             wind_velocity_m_s: wind,
         };
         let qdd = match terms {
-            Some(terms) => plant.acceleration_from_terms(&terms, q, qd, &u, &ext, true),
-            None => plant.acceleration_generic(q, qd, &u, &ext, true),
+            Some(terms) => plant.acceleration_from_terms(&terms, q, qd, u, &ext, true),
+            None => plant.acceleration_generic(q, qd, u, &ext, true),
         }?;
         qdd.iter()
             .all(|a| a.0.iter().all(|x| x.is_finite()))

@@ -59,88 +59,48 @@ pub trait Real: DualNum<f64> + Copy {
     }
 }
 
-impl Real for f64 {
-    type Mask = bool;
-    #[inline(always)]
-    fn test(&self, f: impl Fn(f64) -> bool) -> bool {
-        f(*self)
-    }
-    #[inline(always)]
-    fn all(mask: bool) -> bool {
-        mask
-    }
-    #[inline(always)]
-    fn none(mask: bool) -> bool {
-        !mask
-    }
-    #[inline(always)]
-    fn blend(mask: bool, a: Self, b: Self) -> Self {
-        if mask {
-            a
-        } else {
-            b
+/// A single value (`f64` or a dual number over one): the mask is a `bool`
+/// and `choose` evaluates only the side taken. `$re` reads the real part
+/// of `$x`; `$constant` makes a constant of the real number `$c`.
+macro_rules! single_value {
+    ($([$($generics:tt)*] $t:ty, |$x:ident| $re:expr, |$c:ident| $constant:expr;)*) => {$(
+        impl<$($generics)*> Real for $t {
+            type Mask = bool;
+            #[inline(always)]
+            fn test(&self, f: impl Fn(f64) -> bool) -> bool {
+                let $x = self;
+                f($re)
+            }
+            #[inline(always)]
+            fn all(mask: bool) -> bool {
+                mask
+            }
+            #[inline(always)]
+            fn none(mask: bool) -> bool {
+                !mask
+            }
+            #[inline(always)]
+            fn blend(mask: bool, a: Self, b: Self) -> Self {
+                if mask {
+                    a
+                } else {
+                    b
+                }
+            }
+            #[inline(always)]
+            fn map_real(&self, f: impl Fn(f64) -> f64) -> Self {
+                let $x = self;
+                let $c = f($re);
+                $constant
+            }
         }
-    }
-    #[inline(always)]
-    fn map_real(&self, f: impl Fn(f64) -> f64) -> Self {
-        f(*self)
-    }
+    )*};
 }
 
-impl Real for Dual64 {
-    type Mask = bool;
-    #[inline(always)]
-    fn test(&self, f: impl Fn(f64) -> bool) -> bool {
-        f(self.re)
-    }
-    #[inline(always)]
-    fn all(mask: bool) -> bool {
-        mask
-    }
-    #[inline(always)]
-    fn none(mask: bool) -> bool {
-        !mask
-    }
-    #[inline(always)]
-    fn blend(mask: bool, a: Self, b: Self) -> Self {
-        if mask {
-            a
-        } else {
-            b
-        }
-    }
-    #[inline(always)]
-    fn map_real(&self, f: impl Fn(f64) -> f64) -> Self {
-        Dual64::from(f(self.re))
-    }
-}
-
-impl<const N: usize> Real for DualVec<f64, f64, Const<N>> {
-    type Mask = bool;
-    #[inline(always)]
-    fn test(&self, f: impl Fn(f64) -> bool) -> bool {
-        f(self.re)
-    }
-    #[inline(always)]
-    fn all(mask: bool) -> bool {
-        mask
-    }
-    #[inline(always)]
-    fn none(mask: bool) -> bool {
-        !mask
-    }
-    #[inline(always)]
-    fn blend(mask: bool, a: Self, b: Self) -> Self {
-        if mask {
-            a
-        } else {
-            b
-        }
-    }
-    #[inline(always)]
-    fn map_real(&self, f: impl Fn(f64) -> f64) -> Self {
-        DualVec::new(f(self.re), Derivative::none())
-    }
+single_value! {
+    [] f64, |x| *x, |c| c;
+    [] Dual64, |x| x.re, |c| Dual64::from(c);
+    [const N: usize] DualVec<f64, f64, Const<N>>, |x| x.re, |c| DualVec::new(c, Derivative::none());
 }
 
 /// The fused jet branches as its inner scalar does: the mask is the inner

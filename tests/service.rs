@@ -1910,6 +1910,45 @@ fn paced_twins_stepped_in_lanes_store_what_they_store_alone() {
     }
 }
 
+/// A mixed fleet on one worker, its twins started alternately (gantry,
+/// boom, gantry, …): the worker keeps the runs of one model side by side,
+/// so that they form groups and step in lanes.
+#[test]
+fn a_mixed_fleet_is_grouped_by_model() {
+    let (_dir, svc) = start_configured("lanes-mixed", "workers = 1\n");
+    let boom: Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("bench/service-boom-3d-smc2.json")).unwrap(),
+    )
+    .unwrap();
+    let gantry = gantry_twin(json!({"kind": "still"}));
+    let mut runs = Vec::new();
+    for k in 0..8 {
+        let (doc, target) = if k % 2 == 0 {
+            (gantry.clone(), json!({"y": 1.0}))
+        } else {
+            (twin_from_scenario(&boom), json!({"alpha": 0.1}))
+        };
+        let twin = create_twin(&svc, &doc);
+        runs.push(start_transfer(
+            &svc,
+            &twin,
+            &json!({"target": target, "planner": {"kind": "smooth_step", "duration_s": 1.5}, "settle_s": 0.5}),
+        ));
+    }
+    for run in &runs {
+        let done = svc.wait_run(run, Duration::from_secs(30));
+        assert_eq!(done["status"], "finished", "{done}");
+    }
+    // Published once a second, and when the worker runs out of runs.
+    std::thread::sleep(Duration::from_millis(1200));
+    let (lanes, steps) = (
+        svc.metric("cranetwin_lane_steps_total"),
+        svc.metric("cranetwin_steps_total"),
+    );
+    eprintln!("{lanes} of {steps} steps in lanes");
+    assert!(lanes > 0.5 * steps, "{lanes} of {steps} steps in lanes");
+}
+
 /// A runtime for the tests' own Zenoh sessions.
 fn test_runtime() -> tokio::runtime::Runtime {
     tokio::runtime::Builder::new_multi_thread()

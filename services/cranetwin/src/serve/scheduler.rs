@@ -358,7 +358,7 @@ fn worker(
     loop {
         if shutdown.load(Ordering::Acquire) {
             while let Ok(job) = rx.try_recv() {
-                jobs.push(job);
+                add_job(&mut jobs, job);
             }
             for job in jobs.drain(..) {
                 finish(
@@ -378,13 +378,13 @@ fn worker(
                 lag_window = Instant::now();
             }
             match rx.recv_timeout(Duration::from_millis(50)) {
-                Ok(job) => jobs.push(job),
+                Ok(job) => add_job(&mut jobs, job),
                 Err(mpsc::RecvTimeoutError::Timeout) => continue,
                 Err(mpsc::RecvTimeoutError::Disconnected) => return,
             }
         }
         while let Ok(job) = rx.try_recv() {
-            jobs.push(job);
+            add_job(&mut jobs, job);
         }
         let tick = Instant::now();
         // Paced runs first; then the fast ones share a budget, so that fast
@@ -469,6 +469,22 @@ fn visit(
             finish(job, status, reason, sinks);
             false
         }
+    }
+}
+
+/// Takes a new run in after the last run of its model, step and pace, so that
+/// runs of one model sit side by side and four consecutive runs form a
+/// group ([`groupable`]) in a mixed fleet too. A run of a new kind goes
+/// last.
+fn add_job(jobs: &mut Vec<Job>, job: Job) {
+    let same = |j: &Job| {
+        j.run.pace == job.run.pace
+            && j.stepper.step_s() == job.stepper.step_s()
+            && j.stepper.layout().model == job.stepper.layout().model
+    };
+    match jobs.iter().rposition(same) {
+        Some(last) => jobs.insert(last + 1, job),
+        None => jobs.push(job),
     }
 }
 

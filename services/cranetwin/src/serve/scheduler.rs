@@ -432,8 +432,8 @@ fn worker(
 }
 
 /// One run's turn in a tick: cancelled, stepped, or ended. Returns whether
-/// the run is still at `i` (false: it was removed, and the last run took
-/// its place).
+/// the run is still at `i` (false: it was removed, and the runs after it
+/// moved up one, keeping their order and with it their groups).
 fn visit(
     jobs: &mut Vec<Job>,
     i: usize,
@@ -443,7 +443,7 @@ fn visit(
 ) -> bool {
     let job = &mut jobs[i];
     if job.run.cancel.load(Ordering::Acquire) {
-        let job = jobs.swap_remove(i);
+        let job = jobs.remove(i);
         finish(job, StoredStatus::Cancelled, None, sinks);
         return false;
     }
@@ -456,7 +456,7 @@ fn visit(
         Ok(s) => s,
         Err(panic) => {
             let what = panic_text(&panic);
-            let job = jobs.swap_remove(i);
+            let job = jobs.remove(i);
             let reason = format!("internal error: the run panicked ({what})");
             finish(job, StoredStatus::Faulted, Some(reason), sinks);
             return false;
@@ -465,7 +465,7 @@ fn visit(
     match ending(&jobs[i], status) {
         None => true,
         Some((status, reason)) => {
-            let job = jobs.swap_remove(i);
+            let job = jobs.remove(i);
             finish(job, status, reason, sinks);
             false
         }
@@ -534,7 +534,7 @@ fn visit_group(jobs: &mut Vec<Job>, i: usize, sinks: &Sinks, w: &mut WindowStats
     for (k, end) in ended.into_iter().enumerate().rev() {
         if let Some((status, reason)) = end {
             // `remove`, not `swap_remove`: the runs after them keep their
-            // order, and with it their groups.
+            // order, and with it their groups ([`add_job`]).
             let job = jobs.remove(i + k);
             finish(job, status, reason, sinks);
             kept -= 1;

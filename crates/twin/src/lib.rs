@@ -15,7 +15,7 @@ pub mod scenario;
 pub mod track;
 
 pub use run::{
-    run_scenario, step_lanes, stepper, FeedInput, FeedMetrics, LaneStep, LiveFeed, RunError,
-    RunOutput, StepStatus, TwinStepper, LANES, MAX_STEPS,
+    run_scenario, step_lanes, step_lanes_of, stepper, FeedInput, FeedMetrics, LaneStep, LiveFeed,
+    RunError, RunOutput, StepStatus, TwinStepper, LANES, MAX_STEPS,
 };
 pub use scenario::Scenario;

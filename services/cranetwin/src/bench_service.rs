@@ -264,22 +264,13 @@ pub fn physics_only(
                     let visit = Instant::now();
                     let now_s = start.elapsed().as_secs_f64();
                     if mode == ProbeMode::FlatInLanes {
-                        use cranetwin_twin::{step_lanes, StepStatus, TwinStepper, LANES};
+                        use cranetwin_twin::{step_lanes_of, StepStatus, LANES};
                         let mut groups = twins.chunks_exact_mut(LANES);
                         for group in &mut groups {
                             for _ in 0..steps_per_visit {
-                                // The group's runs and rows as arrays, without
-                                // allocating on the stepping path.
-                                let mut it = group.iter_mut();
-                                let mut rows: [Option<&mut [f64]>; LANES] = Default::default();
-                                let mut runs: [&mut dyn TwinStepper; LANES] =
-                                    std::array::from_fn(|k| {
-                                        let twin = it.next().expect("a full group");
-                                        rows[k] = Some(&mut twin.1[..]);
-                                        &mut *twin.0 as &mut dyn TwinStepper
-                                    });
-                                let mut rows = rows.map(|r| r.expect("filled with the runs"));
-                                let step = step_lanes(&mut runs, &mut rows);
+                                let group: &mut [_; LANES] =
+                                    group.try_into().expect("chunks of LANES");
+                                let step = step_lanes_of(group, |t| (&mut *t.0, &mut t.1[..]));
                                 steps += LANES as u64;
                                 for (twin, status) in group.iter_mut().zip(step.status) {
                                     match status {

@@ -75,15 +75,27 @@ pub fn step_lanes(
         BoomCrane2dParams, 3;
         BoomCrane3dParams, 5;
     );
-    let mut k = 0;
     LaneStep {
-        status: runs.each_mut().map(|r| {
-            let status = r.step(rows[k]);
-            k += 1;
-            status
-        }),
+        status: std::array::from_fn(|k| runs[k].step(rows[k])),
         in_lanes: false,
     }
+}
+
+/// [`step_lanes`] over four owners of a run and its row (a worker's jobs,
+/// a probe's twins): `split` lends each one's run and row.
+pub fn step_lanes_of<T>(
+    group: &mut [T; LANES],
+    split: fn(&mut T) -> (&mut dyn TwinStepper, &mut [f64]),
+) -> LaneStep {
+    let mut rows: [Option<&mut [f64]>; LANES] = Default::default();
+    let mut owners = group.iter_mut();
+    let mut runs: [&mut dyn TwinStepper; LANES] = std::array::from_fn(|k| {
+        let (run, row) = split(owners.next().expect("LANES owners"));
+        rows[k] = Some(row);
+        run
+    });
+    let mut rows = rows.map(|r| r.expect("filled with the runs"));
+    step_lanes(&mut runs, &mut rows)
 }
 
 fn step_group<M: CraneModel<N>, const N: usize>(
@@ -93,50 +105,35 @@ fn step_group<M: CraneModel<N>, const N: usize>(
 where
     Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,
 {
-    let mut k = 0;
-    let prepared = runs.each_mut().map(|r| {
-        let p = r.prepare(rows[k]);
-        k += 1;
-        p
+    let prepared: [Prepared<N>; LANES] = std::array::from_fn(|k| runs[k].prepare(rows[k]));
+    let pending = prepared.each_ref().map(|p| match p {
+        Prepared::Integrate(p) => Some(p),
+        Prepared::Ended(_) => None,
     });
-    if prepared.iter().all(|p| matches!(p, Prepared::Integrate(_))) {
-        let pending = prepared.map(|p| match p {
-            Prepared::Integrate(p) => p,
-            Prepared::Ended(_) => unreachable!("all integrate"),
-        });
-        if let Some(done) = integrate_lanes(&runs, &pending) {
-            for (run, (state, carried)) in runs.iter_mut().zip(done) {
-                run.state = state;
-                run.carried = Some(carried);
-                run.k += 1;
-            }
-            return LaneStep {
-                status: [StepStatus::Continue; LANES],
-                in_lanes: true,
-            };
+    let all_integrate = pending.iter().all(Option::is_some);
+    let done = all_integrate
+        .then(|| integrate_lanes(&runs, pending.map(|p| p.expect("all integrate"))))
+        .flatten();
+    if let Some(done) = done {
+        for (run, (state, carried)) in runs.iter_mut().zip(done) {
+            run.state = state;
+            run.carried = Some(carried);
+            run.k += 1;
         }
-        let mut pending = pending.map(Some);
-        let mut k = 0;
         return LaneStep {
-            status: runs.each_mut().map(|r| {
-                let p = pending[k].take().expect("one each");
-                k += 1;
-                r.integrate(p)
-            }),
-            in_lanes: false,
+            status: [StepStatus::Continue; LANES],
+            in_lanes: true,
         };
     }
-    let mut prepared = prepared.map(Some);
-    let mut k = 0;
+    let mut status = [StepStatus::Continue; LANES];
+    for ((run, p), s) in runs.iter_mut().zip(prepared).zip(&mut status) {
+        *s = match p {
+            Prepared::Ended(ended) => ended,
+            Prepared::Integrate(p) => run.integrate(p),
+        };
+    }
     LaneStep {
-        status: runs.each_mut().map(|r| {
-            let p = prepared[k].take().expect("one each");
-            k += 1;
-            match p {
-                Prepared::Ended(status) => status,
-                Prepared::Integrate(p) => r.integrate(p),
-            }
-        }),
+        status,
         in_lanes: false,
     }
 }
@@ -148,7 +145,7 @@ where
 #[allow(clippy::type_complexity)]
 fn integrate_lanes<M: CraneModel<N>, const N: usize>(
     runs: &[&mut Stepper<M, N>; LANES],
-    pending: &[Pending<N>; LANES],
+    pending: [&Pending<N>; LANES],
 ) -> Option<[(State<N>, (f64, Environment<N>)); LANES]>
 where
     Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,

@@ -22,7 +22,7 @@ use crate::build::{self, BoxedProfile, BuildError};
 mod lanes;
 use crate::scenario::{PayloadChange, ReferenceSpec, Scenario};
 use crate::track::{Between, TrackReject, TrackSample, VesselTrack};
-pub use lanes::{step_lanes, LaneStep, LANES};
+pub use lanes::{step_lanes, step_lanes_of, LaneStep, LANES};
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum RunError {

@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 use cranetwin_api::feed::MotionSample;
 use cranetwin_api::rest::{Pace, TwinState};
 use cranetwin_twin::metrics::MetricsAccumulator;
-use cranetwin_twin::{step_lanes, FeedInput, StepStatus, TwinStepper, LANES};
+use cranetwin_twin::{step_lanes_of, FeedInput, StepStatus, TwinStepper, LANES};
 
 use super::bus::{BusHandle, BusMsg};
 use super::recorded;
@@ -491,7 +491,7 @@ fn add_job(jobs: &mut Vec<Job>, job: Job) {
 /// Whether the four runs from `i` are paced runs the worker may visit as
 /// a group: none cancelled (a cancelled run ends alone in its visit).
 /// Runs of different models in a group are stepped one at a time by
-/// [`step_lanes`] itself.
+/// [`cranetwin_twin::step_lanes`] itself.
 fn groupable(jobs: &[Job], i: usize) -> bool {
     jobs.get(i..i + LANES).is_some_and(|group| {
         group
@@ -577,7 +577,7 @@ fn panic_text(panic: &Box<dyn std::any::Any + Send>) -> String {
 
 /// Four paced runs' batches of a tick: stepped together while all four
 /// are due, the plant of runs of one model over SIMD lanes
-/// ([`step_lanes`], the same numbers as alone), then each alone up to its
+/// ([`cranetwin_twin::step_lanes`], the same numbers as alone), then each alone up to its
 /// wall clock. A run with nothing due takes no step, as alone.
 fn advance_group(
     mut group: [&mut Job; LANES],
@@ -592,17 +592,7 @@ fn advance_group(
         Batch::NotDue | Batch::Fast => false,
     };
     while (0..LANES).all(|k| status[k] == StepStatus::Continue && due(group[k], targets[k])) {
-        let lane = {
-            let mut rows: [Option<&mut [f64]>; LANES] = Default::default();
-            let mut it = group.iter_mut();
-            let mut runs: [&mut dyn TwinStepper; LANES] = std::array::from_fn(|k| {
-                let job = it.next().expect("a group of LANES");
-                rows[k] = Some(&mut job.row[..]);
-                &mut *job.stepper
-            });
-            let mut rows = rows.map(|r| r.expect("filled with the runs"));
-            step_lanes(&mut runs, &mut rows)
-        };
+        let lane = step_lanes_of(&mut group, |job| (&mut *job.stepper, &mut job.row[..]));
         if lane.in_lanes {
             w.lane_steps += LANES as u64;
         }

@@ -1910,23 +1910,26 @@ fn paced_twins_stepped_in_lanes_store_what_they_store_alone() {
     }
 }
 
-/// A mixed fleet on one worker, its twins started alternately (gantry,
-/// boom, gantry, …): the worker keeps the runs of one model side by side,
-/// so that they form groups and step in lanes.
+/// A mixed fleet on one worker, its twins started in turn: a gantry, a
+/// boom, a boom with twice the payload, a gantry, …. The worker keeps the
+/// runs of one plant (model and parameters) side by side, so that they
+/// form groups and step in lanes; a group of two plants would not.
 #[test]
-fn a_mixed_fleet_is_grouped_by_model() {
+fn a_mixed_fleet_is_grouped_by_plant() {
     let (_dir, svc) = start_configured("lanes-mixed", "workers = 1\n");
     let boom: Value = serde_json::from_str(
         &std::fs::read_to_string(root().join("bench/service-boom-3d-smc2.json")).unwrap(),
     )
     .unwrap();
     let gantry = gantry_twin(json!({"kind": "still"}));
+    let mut heavy = twin_from_scenario(&boom);
+    heavy["model"]["params"] = json!({"payload_mass_kg": 20.0e3});
     let mut runs = Vec::new();
-    for k in 0..8 {
-        let (doc, target) = if k % 2 == 0 {
-            (gantry.clone(), json!({"y": 1.0}))
-        } else {
-            (twin_from_scenario(&boom), json!({"alpha": 0.1}))
+    for k in 0..12 {
+        let (doc, target) = match k % 3 {
+            0 => (gantry.clone(), json!({"y": 1.0})),
+            1 => (twin_from_scenario(&boom), json!({"alpha": 0.1})),
+            _ => (heavy.clone(), json!({"alpha": 0.1})),
         };
         let twin = create_twin(&svc, &doc);
         runs.push(start_transfer(

@@ -3,6 +3,8 @@
 //! and rate, with its internal signals exposed for plotting.
 
 use cranetwin_dynamics::plant::InertialTerms;
+
+pub use crate::nominal::GivenPass;
 use cranetwin_dynamics::VesselState;
 use nalgebra::SVector;
 use thiserror::Error;
@@ -82,6 +84,29 @@ pub trait Controller<const N: usize>: Send {
     /// its integration step when the measurement is its state exactly.
     fn inertial_terms(&self) -> Option<&SharedTerms<N>> {
         None
+    }
+    /// Whether a sample of this law evaluates, of its nominal model's
+    /// pass, exactly the terms and ground-frame sway at the measured state
+    /// and vessel ([`crate::nominal::nominal_terms_and_ground_sway`] with
+    /// the vessel). A caller whose plant has the nominal model's
+    /// parameters may then evaluate that pass for it (for several runs at
+    /// once, in SIMD lanes) and sample with [`Controller::control_given`].
+    fn samples_terms_and_ground_sway(&self) -> bool {
+        false
+    }
+    /// [`Controller::control`] with the nominal pass evaluated by the
+    /// caller: the same output and state, to the bit, when `given` is the
+    /// pass `control` would have evaluated. Only called on a law that
+    /// says [`Controller::samples_terms_and_ground_sway`].
+    fn control_given(
+        &mut self,
+        m: &Measurement<N>,
+        r: &Setpoint<N>,
+        u: &mut [f64],
+        given: &GivenPass<N>,
+    ) -> Result<(), ControlError> {
+        let _ = given;
+        self.control(m, r, u)
     }
 }
 
@@ -199,10 +224,29 @@ impl<const N: usize> Sampled<N> {
     /// The input to apply at `t`: a new sample when one is due, else the
     /// held one. `t` must not decrease.
     pub fn output(&mut self, m: &Measurement<N>, r: &Setpoint<N>) -> Result<&[f64], ControlError> {
+        self.output_given(m, r, None)
+    }
+
+    /// Whether [`Sampled::output`] at `t` takes a new sample.
+    pub fn due(&self, t: f64) -> bool {
         // A sample is due at k·period; a small tolerance absorbs the
         // rounding of t accumulated by the stepper.
-        if m.t + 1e-9 * self.period_s >= self.next_sample_t {
-            self.law.control(m, r, &mut self.requested)?;
+        t + 1e-9 * self.period_s >= self.next_sample_t
+    }
+
+    /// [`Sampled::output`], a sample due taken with the nominal pass
+    /// `given` when there is one ([`Controller::control_given`]).
+    pub fn output_given(
+        &mut self,
+        m: &Measurement<N>,
+        r: &Setpoint<N>,
+        given: Option<&GivenPass<N>>,
+    ) -> Result<&[f64], ControlError> {
+        if self.due(m.t) {
+            match given {
+                Some(given) => self.law.control_given(m, r, &mut self.requested, given)?,
+                None => self.law.control(m, r, &mut self.requested)?,
+            }
             if !self.requested.iter().all(|v| v.is_finite()) {
                 return Err(ControlError::NonFinite {
                     t: m.t,

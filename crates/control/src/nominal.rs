@@ -57,6 +57,26 @@ pub fn nominal_terms_and_ground_sway<M: CraneModel<N>, const N: usize>(
     })
 }
 
+/// The pass of [`nominal_terms_and_ground_sway`] (`M`, `φ` and the
+/// ground-frame sway at the measured state and vessel) evaluated by a
+/// caller, for [`crate::controller::Controller::control_given`].
+#[derive(Debug, Clone, Copy)]
+pub struct GivenPass<const N: usize> {
+    pub terms: InertialTerms<f64, N>,
+    pub sway: GroundSwayJets<N>,
+}
+
+/// [`nominal_terms_and_ground_sway`] with its pass `given`: the same
+/// checks of the measurement and the same input map, not the pass.
+pub fn nominal_terms_given<M: CraneModel<N>, const N: usize>(
+    model: &Plant<M, N>,
+    m: &Measurement<N>,
+    use_vessel: bool,
+    given: &GivenPass<N>,
+) -> Result<(StaticNominalTerms<N>, GroundSwayJets<N>), ControlError> {
+    static_terms_with(model, m, use_vessel, |_| (given.terms, given.sway))
+}
+
 fn static_terms_with<M: CraneModel<N>, const N: usize, X>(
     model: &Plant<M, N>,
     m: &Measurement<N>,

@@ -35,13 +35,17 @@
 
 pub mod surface;
 
+use cranetwin_dynamics::plant::GroundSwayJets;
 use cranetwin_dynamics::{CraneModel, Plant};
 use nalgebra::{DMatrix, DVector, Matrix4, SMatrix, SVector};
 
 use crate::controller::{
     switching, ControlError, Controller, DesignReport, Measurement, Setpoint, SharedTerms,
 };
-use crate::nominal::{nominal_terms_and_ground_sway, nominal_terms_static, StaticNominalTerms};
+use crate::nominal::{
+    nominal_terms_and_ground_sway, nominal_terms_given, nominal_terms_static, GivenPass,
+    StaticNominalTerms,
+};
 
 /// How `σ_M` of (6.18) is chosen.
 #[derive(Debug, Clone, PartialEq)]
@@ -351,16 +355,15 @@ impl<M: CraneModel<N>, const N: usize> SecondOrderSlidingMode<M, N> {
     }
 }
 
-impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<M, N> {
-    fn kind(&self) -> &'static str {
-        "smc2"
-    }
-
-    fn control(
+impl<M: CraneModel<N>, const N: usize> SecondOrderSlidingMode<M, N> {
+    /// A sample from the nominal model's terms (and the ground-frame sway
+    /// when the gains ask for it), however they were evaluated.
+    fn control_from(
         &mut self,
         m: &Measurement<N>,
         r: &Setpoint<N>,
         out: &mut [f64],
+        nominal: (StaticNominalTerms<N>, Option<GroundSwayJets<N>>),
     ) -> Result<(), ControlError> {
         let g_ = &self.gains;
         let ma = M::ACTUATORS.len();
@@ -369,8 +372,6 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
         // sample. Input-sized blocks are padded to 4 × 4 (identity on the
         // unused diagonal, so inverses keep the used block exact; nalgebra
         // inverts a 4 × 4 in closed form).
-        // With ground-frame sway, δ, δ̇ and ∂δ/∂q come exactly (forward-mode
-        // AD) from the same kinematics passes as M and h.
         let (
             StaticNominalTerms {
                 terms,
@@ -379,12 +380,7 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
                 ..
             },
             sway,
-        ) = if g_.sway == SwayFrame::Ground {
-            let (t, s) = nominal_terms_and_ground_sway(&self.model, m, true)?;
-            (t, Some(s))
-        } else {
-            (nominal_terms_static(&self.model, m, true)?, None)
-        };
+        ) = nominal;
         self.shared = Some(SharedTerms {
             t: m.t,
             q: m.q,
@@ -526,6 +522,47 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
         self.signals[3 * ma..].copy_from_slice(&st.u[..ma]);
         Ok(())
     }
+}
+
+impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<M, N> {
+    fn kind(&self) -> &'static str {
+        "smc2"
+    }
+
+    fn control(
+        &mut self,
+        m: &Measurement<N>,
+        r: &Setpoint<N>,
+        out: &mut [f64],
+    ) -> Result<(), ControlError> {
+        // With ground-frame sway, δ, δ̇ and ∂δ/∂q come exactly (forward-mode
+        // AD) from the same kinematics passes as M and h.
+        let nominal = if self.gains.sway == SwayFrame::Ground {
+            let (t, s) = nominal_terms_and_ground_sway(&self.model, m, true)?;
+            (t, Some(s))
+        } else {
+            (nominal_terms_static(&self.model, m, true)?, None)
+        };
+        self.control_from(m, r, out, nominal)
+    }
+
+    fn samples_terms_and_ground_sway(&self) -> bool {
+        self.gains.sway == SwayFrame::Ground
+    }
+
+    fn control_given(
+        &mut self,
+        m: &Measurement<N>,
+        r: &Setpoint<N>,
+        out: &mut [f64],
+        given: &GivenPass<N>,
+    ) -> Result<(), ControlError> {
+        if self.gains.sway != SwayFrame::Ground {
+            return self.control(m, r, out);
+        }
+        let (t, s) = nominal_terms_given(&self.model, m, true, given)?;
+        self.control_from(m, r, out, (t, Some(s)))
+    }
 
     fn signal_names(&self) -> Vec<String> {
         let m = M::ACTUATORS.len();
@@ -664,5 +701,105 @@ mod tests {
             lanes_st.sigma_m
         );
         assert!(lanes_st.u[..m].iter().all(|v| *v != 0.0));
+    }
+
+    /// A sample with the nominal pass given is the sample that evaluates
+    /// it, to the bit: output, signals and the state carried to the next
+    /// sample, over 300 samples of a swinging 3-D boom on a moving vessel.
+    #[test]
+    fn a_sample_with_its_pass_given_is_the_sample_that_evaluates_it() {
+        use cranetwin_dynamics::model::BoomCrane3dParams;
+        use cranetwin_dynamics::plant::vessel_arrays;
+        use cranetwin_dynamics::spec::{AnyPlant, ModelSpec};
+        use cranetwin_dynamics::{Pose6, VesselState};
+
+        let plant = || match ModelSpec::thesis("boom_3d").unwrap().build().unwrap() {
+            AnyPlant::Boom3d(p) => p,
+            _ => unreachable!(),
+        };
+        let gains = SecondOrderGains {
+            gamma: DMatrix::from_row_slice(
+                3,
+                5,
+                &[
+                    1.0, 0.0, 0.0, 0.5, 0.0, 0.0, 1.0, 0.0, 0.0, -0.5, 0.0, 0.0, 1.0, 0.0, 0.0,
+                ],
+            ),
+            lambda: DMatrix::from_row_slice(
+                3,
+                5,
+                &[
+                    2.0, 0.0, 0.0, -1.0, 0.0, 0.0, 2.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0,
+                ],
+            ),
+            lambda_w: DVector::from_element(3, 1.0),
+            xi_m: DVector::from_element(3, 200.0),
+            psi_m: DVector::from_element(3, 500.0),
+            eta: DVector::from_element(3, 30.0),
+            sigma_m: SigmaM::Extremal(DVector::zeros(3)),
+            sway: SwayFrame::Ground,
+            boundary_layer: 0.0,
+            substeps: 20,
+        };
+        let model: Plant<BoomCrane3dParams, 5> = plant();
+        let mut own = SecondOrderSlidingMode::new(plant(), gains.clone()).unwrap();
+        let mut given = SecondOrderSlidingMode::new(plant(), gains).unwrap();
+        assert!(own.samples_terms_and_ground_sway());
+        let r = Setpoint::hold(SVector::from([0.1, 1.0, 15.0, 0.0, 0.0]));
+        for k in 0..300 {
+            let t = k as f64 * 1e-3;
+            let w = 1.25 * t;
+            let vessel = VesselState {
+                pose: Pose6::from_array([
+                    0.0,
+                    0.0,
+                    0.02 * w.sin(),
+                    0.01 * w.sin(),
+                    0.01 * w.cos(),
+                    0.0,
+                ]),
+                rate: Pose6::from_array([
+                    0.0,
+                    0.0,
+                    0.025 * w.cos(),
+                    0.0125 * w.cos(),
+                    -0.0125 * w.sin(),
+                    0.0,
+                ]),
+                acceleration: Pose6::from_array([0.0; 6]),
+            };
+            let m = Measurement {
+                t,
+                q: SVector::from([
+                    0.3 * t,
+                    1.0,
+                    15.0 - t,
+                    0.05 * (3.0 * t).sin(),
+                    -0.04 * (2.0 * t).cos(),
+                ]),
+                qd: SVector::from([
+                    0.3,
+                    0.0,
+                    -1.0,
+                    0.15 * (3.0 * t).cos(),
+                    0.08 * (2.0 * t).sin(),
+                ]),
+                vessel,
+            };
+            let arrays = vessel_arrays(&model.effective_vessel(t, &vessel).unwrap());
+            let (terms, sway) = model.inertial_terms_and_ground_sway(&m.q, &m.qd, &arrays);
+            let (mut u_own, mut u_given) = ([0.0; 3], [0.0; 3]);
+            own.control(&m, &r, &mut u_own).unwrap();
+            given
+                .control_given(&m, &r, &mut u_given, &GivenPass { terms, sway })
+                .unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&u_own), bits(&u_given), "u at sample {k}");
+            assert_eq!(
+                bits(own.signals()),
+                bits(given.signals()),
+                "signals at sample {k}"
+            );
+        }
     }
 }

@@ -166,7 +166,7 @@ pub struct Actuator {
 ///
 /// Implementations are plain parameter structs; `kinematics` must be a pure
 /// function of `q` so that it can be evaluated on dual numbers.
-pub trait CraneModel<const N: usize>: Clone + Send + Sync + 'static {
+pub trait CraneModel<const N: usize>: Clone + PartialEq + Send + Sync + 'static {
     /// Stable identifier used in files and the API.
     const KIND: &'static str;
     /// The generalised coordinates, actuated ones first.

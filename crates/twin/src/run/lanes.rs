@@ -21,25 +21,29 @@
 //! `h` at hand for some runs and not for others. The one-at-a-time step is
 //! then the run's ordinary step, with its ordinary errors.
 
+use cranetwin_control::controller::GivenPass;
 use cranetwin_dynamics::integrate::State;
 use cranetwin_dynamics::lanes::Lanes;
 use cranetwin_dynamics::model::*;
+use cranetwin_dynamics::plant::lanes::vessel_lanes;
 use cranetwin_dynamics::plant::{vessel_arrays, External, InertialTerms};
 use cranetwin_dynamics::spec::AnyPlant;
 use cranetwin_dynamics::{CraneModel, Environment, Plant};
-use nalgebra::{SMatrix, SVector};
+use nalgebra::SVector;
 
-use super::{Pending, Prepared, StepStatus, Stepper, TwinStepper};
+use super::{Begun, Pending, Prepared, StepStatus, Stepper, TwinStepper};
 
 /// Runs a group steps together: four, one AVX vector of `f64`.
 pub const LANES: usize = 4;
 
-/// What [`step_lanes`] did: each run's status, and whether the plant's
-/// stages ran over lanes (else one run at a time).
+/// What [`step_lanes`] did: each run's status, whether the plant's
+/// stages ran over lanes (else one run at a time), and whether the
+/// controllers' samples took their nominal pass from one pass over lanes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct LaneStep {
     pub status: [StepStatus; LANES],
     pub in_lanes: bool,
+    pub controls_in_lanes: bool,
 }
 
 type L = Lanes<LANES>;
@@ -78,6 +82,7 @@ pub fn step_lanes(
     LaneStep {
         status: std::array::from_fn(|k| runs[k].step(rows[k])),
         in_lanes: false,
+        controls_in_lanes: false,
     }
 }
 
@@ -105,12 +110,26 @@ fn step_group<M: CraneModel<N>, const N: usize>(
 where
     Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,
 {
-    let prepared: [Prepared<N>; LANES] = std::array::from_fn(|k| runs[k].prepare(rows[k]));
+    let begun = runs.each_mut().map(|r| r.begin());
+    // Payload changes happen in `begin`: the plants are compared after.
+    let one_plant = runs.iter().all(|r| r.plant == runs[0].plant);
+    let given = one_plant
+        .then(|| controller_passes(&runs, &begun))
+        .flatten();
+    let mut k = 0;
+    let prepared: [Prepared<N>; LANES] = begun.map(|b| {
+        let p = match b {
+            Err(ended) => Prepared::Ended(ended),
+            Ok(b) => runs[k].finish(rows[k], b, given.as_ref().map(|g| &g[k])),
+        };
+        k += 1;
+        p
+    });
     let pending = prepared.each_ref().map(|p| match p {
         Prepared::Integrate(p) => Some(p),
         Prepared::Ended(_) => None,
     });
-    let all_integrate = pending.iter().all(Option::is_some);
+    let all_integrate = one_plant && pending.iter().all(Option::is_some);
     let done = all_integrate
         .then(|| integrate_lanes(&runs, pending.map(|p| p.expect("all integrate"))))
         .flatten();
@@ -123,6 +142,7 @@ where
         return LaneStep {
             status: [StepStatus::Continue; LANES],
             in_lanes: true,
+            controls_in_lanes: given.is_some(),
         };
     }
     let mut status = [StepStatus::Continue; LANES];
@@ -135,7 +155,41 @@ where
     LaneStep {
         status,
         in_lanes: false,
+        controls_in_lanes: given.is_some(),
     }
+}
+
+/// The nominal passes of the four runs' controller samples, over lanes
+/// ([`Plant::inertial_terms_and_ground_sway_lanes`]), when every run's
+/// sample takes one ([`Stepper::takes_given_pass`]) and the lanes give
+/// each its own bits: every state inside the model, every vessel finite
+/// and the lanes' vessels alike where the pass branches on them. Else
+/// `None`, and each controller evaluates its own pass, with its own
+/// errors. The runs have one plant (checked by the caller).
+fn controller_passes<M: CraneModel<N>, const N: usize>(
+    runs: &[&mut Stepper<M, N>; LANES],
+    begun: &[Result<Begun<N>, StepStatus>; LANES],
+) -> Option<[GivenPass<N>; LANES]>
+where
+    Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,
+{
+    let mut vessels = [[[0.0; 6]; 3]; LANES];
+    for (k, run) in runs.iter().enumerate() {
+        let m = &begun[k].as_ref().ok()?.m;
+        if !run.takes_given_pass(begun[k].as_ref().ok()?) {
+            return None;
+        }
+        run.plant.check_state(m.t, &m.q, &m.qd).ok()?;
+        vessels[k] = vessel_arrays(&run.plant.effective_vessel(m.t, &m.vessel).ok()?);
+    }
+    let vessel = vessel_lanes(&vessels)?;
+    let m = |k: usize| &begun[k].as_ref().expect("checked above").m;
+    let q = SVector::from_fn(|i, _| Lanes(std::array::from_fn(|k| m(k).q[i])));
+    let qd = SVector::from_fn(|i, _| Lanes(std::array::from_fn(|k| m(k).qd[i])));
+    let passes = runs[0]
+        .plant
+        .inertial_terms_and_ground_sway_lanes(&q, &qd, &vessel);
+    Some(passes.map(|(terms, sway)| GivenPass { terms, sway }))
 }
 
 /// The group's RK4 step over lanes, the same operations in the same order
@@ -204,19 +258,8 @@ where
                     .ok()?,
             );
         }
-        // The pass masks a vessel angle at rest in every lane; the f64
-        // pass of a run masks it when at rest in that run. Alike only if
-        // the lanes agree.
-        let still = |v: &[[f64; 6]; 3], i: usize| (0..3).all(|r| v[r][i] == 0.0);
-        for i in 3..6 {
-            if vessels.iter().any(|v| still(v, i) != still(&vessels[0], i)) {
-                return None;
-            }
-        }
         let ext = External::<L, N> {
-            vessel: std::array::from_fn(|r| {
-                std::array::from_fn(|i| Lanes(std::array::from_fn(|k| vessels[k][r][i])))
-            }),
+            vessel: vessel_lanes(&vessels)?,
             disturbance: lanes_of(std::array::from_fn(|k| SVector::from(envs[k].disturbance))),
             wind_velocity_m_s: wind,
         };
@@ -237,7 +280,9 @@ where
         for (k, run) in runs.iter().enumerate() {
             terms[k] = Some(&run.ctl.law().inertial_terms()?.terms);
         }
-        Some(gather_terms(terms.map(|t| t.expect("every lane's terms"))))
+        Some(InertialTerms::gather(
+            terms.map(|t| t.expect("every lane's terms")),
+        ))
     } else {
         None
     };
@@ -288,21 +333,6 @@ where
     }))
 }
 
-/// The controllers' `M` and `h` of the lanes' runs, as one set over lanes.
-fn gather_terms<const N: usize>(terms: [&InertialTerms<f64, N>; LANES]) -> InertialTerms<L, N> {
-    let lanes = |f: &dyn Fn(&InertialTerms<f64, N>) -> f64| -> L {
-        Lanes(std::array::from_fn(|k| f(terms[k])))
-    };
-    InertialTerms {
-        mass_matrix: SMatrix::from_fn(|i, j| lanes(&|t| t.mass_matrix[(i, j)])),
-        bias: SVector::from_fn(|i, _| lanes(&|t| t.bias[i])),
-        payload_jacobian: SMatrix::from_fn(|i, j| lanes(&|t| t.payload_jacobian[(i, j)])),
-        payload_velocity: std::array::from_fn(|c| lanes(&|t| t.payload_velocity[c])),
-        kinetic: lanes(&|t| t.kinetic),
-        potential: lanes(&|t| t.potential),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -326,13 +356,13 @@ mod tests {
     /// Steps the four scenarios alone and as a group (run `k` first alone
     /// for `offsets[k]` steps, so that the lanes are at different times),
     /// `steps` times, and compares every row and status to the bit.
-    /// Returns how many group steps ran in lanes, and each run's last
-    /// status.
+    /// Returns how many group steps ran in lanes, in how many the
+    /// controllers' passes did, and each run's last status.
     fn grouped_as_alone(
         scenarios: [Scenario; LANES],
         offsets: [usize; LANES],
         steps: usize,
-    ) -> (usize, [StepStatus; LANES]) {
+    ) -> (usize, usize, [StepStatus; LANES]) {
         let build = || {
             scenarios
                 .each_ref()
@@ -354,7 +384,7 @@ mod tests {
                 got[k].push((row, status));
             }
         }
-        let mut in_lanes = 0;
+        let (mut in_lanes, mut controls_in_lanes) = (0, 0);
         let mut buf = vec![vec![0.0; width.max(64)]; LANES];
         for _ in 0..steps {
             // A run past its end writes no row: start each from zeros, as
@@ -368,6 +398,7 @@ mod tests {
             };
             let step = step_lanes(&mut runs, &mut rows);
             in_lanes += usize::from(step.in_lanes);
+            controls_in_lanes += usize::from(step.controls_in_lanes);
             for k in 0..LANES {
                 got[k].push((rows[k].to_vec(), step.status[k]));
             }
@@ -387,6 +418,7 @@ mod tests {
         }
         (
             in_lanes,
+            controls_in_lanes,
             std::array::from_fn(|k| got[k].last().expect("steps").1),
         )
     }
@@ -401,8 +433,9 @@ mod tests {
                 start_at(v, 3, 0.004 * k as f64 - 0.006);
             })
         });
-        let (in_lanes, last) = grouped_as_alone(scenarios, [0, 7, 130, 1001], 1500);
+        let (in_lanes, controls, last) = grouped_as_alone(scenarios, [0, 7, 130, 1001], 1500);
         assert_eq!(in_lanes, 1500, "every group step in lanes");
+        assert_eq!(controls, 1500, "every controller pass in lanes");
         assert_eq!(last, [StepStatus::Continue; LANES]);
     }
 
@@ -419,8 +452,12 @@ mod tests {
             }),
             scenario(BENCH, |v| start_at(v, 4, 0.01)),
         ];
-        let (in_lanes, last) = grouped_as_alone(scenarios, [3, 0, 0, 11], 400);
+        let (in_lanes, controls, last) = grouped_as_alone(scenarios, [3, 0, 0, 11], 400);
         assert!(in_lanes > 0 && in_lanes < 20, "{in_lanes} of 400 in lanes");
+        assert!(
+            controls > 0 && controls <= in_lanes + 1,
+            "{controls} controls in lanes"
+        );
         assert_eq!(
             last,
             [
@@ -432,6 +469,26 @@ mod tests {
         );
     }
 
+    /// Twins of one model but not one plant: another payload, another
+    /// friction. The lanes' pass evaluates one plant, so such a group
+    /// steps one run at a time (it ran with the first run's plant before
+    /// this test).
+    #[test]
+    fn runs_of_one_model_with_other_parameters_step_one_at_a_time() {
+        let scenarios = [
+            scenario(BENCH, |_| {}),
+            scenario(BENCH, |v| {
+                v["model"]["params"] = serde_json::json!({ "payload_mass_kg": 9000.0 })
+            }),
+            scenario(BENCH, |_| {}),
+            scenario(BENCH, |_| {}),
+        ];
+        let (in_lanes, controls, _) = grouped_as_alone(scenarios, [0; LANES], 50);
+        assert_eq!((in_lanes, controls), (0, 0));
+        let alike = std::array::from_fn(|_| scenario(BENCH, |_| {}));
+        assert_eq!(grouped_as_alone(alike, [0; LANES], 50).0, 50);
+    }
+
     #[test]
     fn runs_of_different_models_step_one_at_a_time() {
         let scenarios = [
@@ -440,7 +497,8 @@ mod tests {
             scenario(BENCH, |_| {}),
             scenario(BENCH, |_| {}),
         ];
-        assert_eq!(grouped_as_alone(scenarios, [0; LANES], 50).0, 0);
+        let (in_lanes, controls, _) = grouped_as_alone(scenarios, [0; LANES], 50);
+        assert_eq!((in_lanes, controls), (0, 0));
     }
 
     #[test]
@@ -455,8 +513,16 @@ mod tests {
         ] {
             let scenarios =
                 std::array::from_fn(|k| scenario(path, |v| start_at(v, 0, 0.01 * k as f64)));
-            let (in_lanes, _) = grouped_as_alone(scenarios, [0, 3, 5, 9], 300);
+            let (in_lanes, controls, _) = grouped_as_alone(scenarios, [0, 3, 5, 9], 300);
             assert!(in_lanes > 0, "{path}: no group step in lanes");
+            // Of these laws only the 2-SMC on ground-frame sway (6.3.2)
+            // asks for the pass a plant evaluates.
+            let ground_sway = path.contains("6.3.2");
+            assert_eq!(
+                controls > 0,
+                ground_sway,
+                "{path}: {controls} controls in lanes"
+            );
         }
     }
 }

@@ -3,7 +3,7 @@
 //! scenario, same output, bit for bit: nothing here reads a clock or a
 //! random source.
 
-use cranetwin_control::controller::{DesignReport, Measurement, Setpoint};
+use cranetwin_control::controller::{DesignReport, GivenPass, Measurement, Setpoint};
 use cranetwin_control::reference::RefPoint;
 use cranetwin_dynamics::integrate::{Rk4, State};
 use cranetwin_dynamics::spec::AnyPlant;
@@ -346,6 +346,12 @@ pub trait TwinStepper: Send {
     fn fail(&mut self, reason: String);
     /// The run as `Any`, for [`step_lanes`] to find runs of one model.
     fn as_any_mut(&mut self) -> &mut dyn std::any::Any;
+    /// Whether `other` steps the same plant, model and parameters, now:
+    /// only such runs step together in lanes ([`step_lanes`]), so an
+    /// owner keeps them side by side.
+    fn same_plant(&self, other: &dyn TwinStepper) -> bool;
+    /// The run as `Any`, for [`TwinStepper::same_plant`].
+    fn as_any(&self) -> &dyn std::any::Any;
 }
 
 /// Why a motion sample was not taken.
@@ -410,6 +416,14 @@ enum Prepared<const N: usize> {
     Ended(StepStatus),
     /// The plant is to be stepped from `t`.
     Integrate(Pending<N>),
+}
+
+/// A step begun ([`Stepper::begin`]): the environment and setpoint at its
+/// time, and what the controller measures there.
+struct Begun<const N: usize> {
+    env: Environment<N>,
+    sp: Setpoint<N>,
+    m: Measurement<N>,
 }
 
 /// What the integration of a prepared step starts from: its time, the
@@ -601,10 +615,20 @@ where
     /// from `t`, by [`Self::integrate`] or, for a group of runs, over
     /// lanes ([`lanes`]).
     fn prepare(&mut self, row: &mut [f64]) -> Prepared<N> {
+        match self.begin() {
+            Err(ended) => Prepared::Ended(ended),
+            Ok(begun) => self.finish(row, begun, None),
+        }
+    }
+
+    /// [`Self::prepare`] up to the controller's sample: the run's end
+    /// (`Err`, with its status, once it has ended), payload changes, the
+    /// feed's staleness, the environment and the references at `t`.
+    fn begin(&mut self) -> Result<Begun<N>, StepStatus> {
         let t = self.k as f64 * self.h;
         if self.ended {
             // Past the end: repeat nothing, say why it ended.
-            return Prepared::Ended(if self.fault.is_some() {
+            return Err(if self.fault.is_some() {
                 StepStatus::Faulted
             } else {
                 StepStatus::Finished
@@ -675,8 +699,33 @@ where
             qd: self.state.qd,
             vessel: env.vessel,
         };
+        Ok(Begun { env, sp, m })
+    }
+
+    /// Whether this step's controller sample may take its nominal pass
+    /// from the caller ([`GivenPass`]): a sample is due, the law asks for
+    /// exactly the pass a plant evaluates, and its nominal model is this
+    /// plant.
+    fn takes_given_pass(&self, begun: &Begun<N>) -> bool {
+        self.fault.is_none()
+            && self.share_terms
+            && self.ctl.due(begun.m.t)
+            && self.ctl.law().samples_terms_and_ground_sway()
+    }
+
+    /// The rest of [`Self::prepare`] after [`Self::begin`]: the
+    /// controller's sample (with its nominal pass `given`, if evaluated
+    /// for it), the row, and whether the run ends here.
+    fn finish(
+        &mut self,
+        row: &mut [f64],
+        begun: Begun<N>,
+        given: Option<&GivenPass<N>>,
+    ) -> Prepared<N> {
+        let Begun { env, sp, m } = begun;
+        let t = m.t;
         if self.fault.is_none() {
-            match self.ctl.output(&m, &sp) {
+            match self.ctl.output_given(&m, &sp, given) {
                 Ok(u) => self.u_held.copy_from_slice(u),
                 Err(e) => {
                     self.fault = Some(Fault {
@@ -851,6 +900,17 @@ where
     }
 
     fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
+        self
+    }
+
+    fn same_plant(&self, other: &dyn TwinStepper) -> bool {
+        other
+            .as_any()
+            .downcast_ref::<Self>()
+            .is_some_and(|o| o.plant == self.plant)
+    }
+
+    fn as_any(&self) -> &dyn std::any::Any {
         self
     }
 

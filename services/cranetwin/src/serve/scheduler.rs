@@ -472,15 +472,15 @@ fn visit(
     }
 }
 
-/// Takes a new run in after the last run of its model, step and pace, so that
-/// runs of one model sit side by side and four consecutive runs form a
-/// group ([`groupable`]) in a mixed fleet too. A run of a new kind goes
-/// last.
+/// Takes a new run in after the last run of its plant (model and
+/// parameters), step and pace, so that such runs sit side by side and
+/// four consecutive runs form a group ([`groupable`]) in a mixed fleet
+/// too. A run of a new kind goes last.
 fn add_job(jobs: &mut Vec<Job>, job: Job) {
     let same = |j: &Job| {
         j.run.pace == job.run.pace
             && j.stepper.step_s() == job.stepper.step_s()
-            && j.stepper.layout().model == job.stepper.layout().model
+            && j.stepper.same_plant(job.stepper.as_ref())
     };
     match jobs.iter().rposition(same) {
         Some(last) => jobs.insert(last + 1, job),
@@ -490,7 +490,7 @@ fn add_job(jobs: &mut Vec<Job>, job: Job) {
 
 /// Whether the four runs from `i` are paced runs the worker may visit as
 /// a group: none cancelled (a cancelled run ends alone in its visit).
-/// Runs of different models in a group are stepped one at a time by
+/// Runs of different plants in a group are stepped one at a time by
 /// [`cranetwin_twin::step_lanes`] itself.
 fn groupable(jobs: &[Job], i: usize) -> bool {
     jobs.get(i..i + LANES).is_some_and(|group| {

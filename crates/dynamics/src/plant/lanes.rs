@@ -1,0 +1,347 @@
+//! The plant's pass for several twins of one model at once, over
+//! [`Lanes`]: each lane holds exactly the bits of its twin's own `f64`
+//! call, so that a caller stepping a group of runs in lanes changes no
+//! number (the tests below hold every lane to its `f64` pass).
+//!
+//! The pass is generic over [`Real`](crate::real::Real) (module doc of
+//! [`super`]); what is here moves values in and out of lanes, and says
+//! when lanes may not be used: the pass skips the terms of a vessel angle
+//! at rest only when it is at rest in every lane, while the `f64` pass of
+//! a twin skips them when at rest for that twin.
+
+use nalgebra::{SMatrix, SVector};
+
+use super::{GroundSwayJets, InertialTerms, Plant};
+use crate::lanes::Lanes;
+use crate::model::CraneModel;
+
+/// The vessel arrays of `W` twins ([`super::vessel_arrays`]) as one set
+/// over lanes, or `None` if a vessel angle is at rest (value, rate and
+/// acceleration zero) in some lanes and not in others: the lanes' pass
+/// would then not be each twin's own.
+pub fn vessel_lanes<const W: usize>(vessels: &[[[f64; 6]; 3]; W]) -> Option<[[Lanes<W>; 6]; 3]> {
+    let still = |v: &[[f64; 6]; 3], i: usize| (0..3).all(|r| v[r][i] == 0.0);
+    for i in 3..6 {
+        if vessels.iter().any(|v| still(v, i) != still(&vessels[0], i)) {
+            return None;
+        }
+    }
+    Some(std::array::from_fn(|r| {
+        std::array::from_fn(|i| Lanes(std::array::from_fn(|k| vessels[k][r][i])))
+    }))
+}
+
+impl<const N: usize, const W: usize> InertialTerms<Lanes<W>, N> {
+    /// `W` twins' terms as one set over lanes.
+    pub fn gather(terms: [&InertialTerms<f64, N>; W]) -> Self {
+        let lanes = |f: &dyn Fn(&InertialTerms<f64, N>) -> f64| -> Lanes<W> {
+            Lanes(std::array::from_fn(|k| f(terms[k])))
+        };
+        InertialTerms {
+            mass_matrix: SMatrix::from_fn(|i, j| lanes(&|t| t.mass_matrix[(i, j)])),
+            bias: SVector::from_fn(|i, _| lanes(&|t| t.bias[i])),
+            payload_jacobian: SMatrix::from_fn(|i, j| lanes(&|t| t.payload_jacobian[(i, j)])),
+            payload_velocity: std::array::from_fn(|c| lanes(&|t| t.payload_velocity[c])),
+            kinetic: lanes(&|t| t.kinetic),
+            potential: lanes(&|t| t.potential),
+        }
+    }
+
+    /// Lane `k`'s terms.
+    pub fn lane(&self, k: usize) -> InertialTerms<f64, N> {
+        InertialTerms {
+            mass_matrix: self.mass_matrix.map(|x| x.0[k]),
+            bias: self.bias.map(|x| x.0[k]),
+            payload_jacobian: self.payload_jacobian.map(|x| x.0[k]),
+            payload_velocity: self.payload_velocity.map(|x| x.0[k]),
+            kinetic: self.kinetic.0[k],
+            potential: self.potential.0[k],
+        }
+    }
+}
+
+impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
+    /// [`Plant::inertial_terms_and_ground_sway`] of `W` twins from one
+    /// pass over lanes: lane `k` of `q`, `q̇` and `vessel` is twin `k`'s
+    /// state, and entry `k` of the answer its terms and sway, the bits of
+    /// its own call. `vessel` comes from [`vessel_lanes`], which refuses
+    /// lanes the pass would not treat alike.
+    pub fn inertial_terms_and_ground_sway_lanes<const W: usize>(
+        &self,
+        q: &SVector<Lanes<W>, N>,
+        qd: &SVector<Lanes<W>, N>,
+        vessel: &[[Lanes<W>; 6]; 3],
+    ) -> [(InertialTerms<f64, N>, GroundSwayJets<N>); W] {
+        let (terms, sway) = self.evaluate_pass::<Lanes<W>, true>(q, qd, vessel);
+        let sway = sway.expect("asked for the sway");
+        std::array::from_fn(|k| {
+            let mut jacobian = SMatrix::<f64, 2, N>::zeros();
+            for (r, x) in sway.iter().enumerate() {
+                for i in 0..N {
+                    jacobian[(r, i)] = x.grad[i].0[k];
+                }
+            }
+            let jets = GroundSwayJets {
+                delta: [sway[0].re.0[k], sway[1].re.0[k]],
+                rate: [sway[0].v1.0[k], sway[1].v1.0[k]],
+                jacobian,
+            };
+            (terms.lane(k), jets)
+        })
+    }
+}
+
+/// The pass over [`Lanes`](crate::lanes::Lanes) against the pass over
+/// `f64`, lane by lane, to the bit: every model, both Coulomb laws, wind
+/// relative to the payload, a moving and a still vessel, lanes on
+/// different sides of the pass's branches (a coordinate at rest, moving
+/// forwards and backwards; the air still relative to the payload in one
+/// lane only).
+#[cfg(test)]
+mod tests {
+    use super::super::*;
+    use super::*;
+    use crate::exercise::Exercise;
+    use crate::forces::AirVelocity;
+    use crate::lanes::Lanes;
+    use crate::model::*;
+
+    const W: usize = 4;
+
+    fn gather<const N: usize>(per_lane: &[SVector<f64, N>; W]) -> SVector<Lanes<W>, N> {
+        SVector::from_fn(|i, _| Lanes(std::array::from_fn(|k| per_lane[k][i])))
+    }
+
+    fn same_bits(what: &str, lanes: Lanes<W>, k: usize, want: f64) {
+        assert_eq!(
+            lanes.0[k].to_bits(),
+            want.to_bits(),
+            "{what}, lane {k}: {} against {want}",
+            lanes.0[k]
+        );
+    }
+
+    fn check<M: Exercise<N>, const N: usize>(model: M) {
+        let moving = [
+            [0.0, 0.0, 0.3, 0.02, -0.015, 0.01],
+            [0.0, 0.0, 0.2, -0.01, 0.02, 0.004],
+            [0.0, 0.0, -0.4, 0.03, 0.01, -0.002],
+        ];
+        let offshore = M::VESSEL != VesselCoupling::FixedBase;
+        let vessels: &[[[f64; 6]; 3]] = if offshore {
+            &[moving, [[0.0; 6]; 3]]
+        } else {
+            &[[[0.0; 6]; 3]]
+        };
+        let base = model.exercise_initial();
+        let m = M::ACTUATORS.len();
+        // Lane 0 at rest, lane 1 moving forwards, lane 2 backwards, lane 3
+        // mixed; positions apart by a few hundredths.
+        let q: [SVector<f64, N>; W] = std::array::from_fn(|k| {
+            base.q + SVector::from_fn(|i, _| 0.01 * (k as f64) * (1.0 + i as f64).sin())
+        });
+        let qd: [SVector<f64, N>; W] = std::array::from_fn(|k| {
+            SVector::from_fn(|i, _| match k {
+                0 => 0.0,
+                1 => 0.05 + 0.01 * i as f64,
+                2 => -0.04 - 0.02 * i as f64,
+                _ => 0.03 * if i % 2 == 0 { 1.0 } else { -1.0 },
+            })
+        });
+        let u: [Vec<f64>; W] = std::array::from_fn(|k| {
+            (0..m)
+                .map(|j| 10.0 * (k + 1) as f64 - 3.0 * j as f64)
+                .collect()
+        });
+        let d: [SVector<f64, N>; W] =
+            std::array::from_fn(|k| SVector::from_fn(|i, _| 0.1 * (k as f64 - i as f64)));
+        for law in [
+            CoulombLaw::Sign,
+            CoulombLaw::Tanh {
+                velocity_scale: 0.02,
+            },
+        ] {
+            let friction = Friction {
+                viscous: [0.3; N],
+                coulomb: [0.7; N],
+                coulomb_law: law,
+            };
+            let wind = WindDrag {
+                payload_area_m2: 2.0,
+                air_velocity: AirVelocity::RelativeToPayload,
+                ..WindDrag::default()
+            };
+            let plant = Plant::with_forces(model.clone(), friction, wind).unwrap();
+            for vessel in vessels {
+                // On a still vessel with no wind, lane 0's payload is at
+                // rest in still air: the drag's zero-speed branch.
+                let still = vessel.iter().flatten().all(|x| *x == 0.0);
+                let wind_velocity_m_s = if still { [0.0, 0.0] } else { [4.0, -1.5] };
+                let ext = |k: usize| External::<f64, N> {
+                    vessel: *vessel,
+                    disturbance: d[k],
+                    wind_velocity_m_s,
+                };
+                let ext_l = External::<Lanes<W>, N> {
+                    vessel: vessel.map(|row| row.map(Lanes::splat)),
+                    disturbance: gather(&d),
+                    wind_velocity_m_s,
+                };
+                let (ql, qdl) = (gather(&q), gather(&qd));
+                let ul: Vec<Lanes<W>> = (0..m)
+                    .map(|j| Lanes(std::array::from_fn(|k| u[k][j])))
+                    .collect();
+                let name = format!("{} {law:?} still={still}", M::KIND);
+
+                let a = plant
+                    .acceleration_generic(&ql, &qdl, &ul, &ext_l, true)
+                    .unwrap();
+                let (terms, sway) = plant.evaluate_pass::<Lanes<W>, true>(&ql, &qdl, &ext_l.vessel);
+                let sway = sway.unwrap();
+                for k in 0..W {
+                    let want = plant
+                        .acceleration_generic(&q[k], &qd[k], &u[k], &ext(k), true)
+                        .unwrap();
+                    let (t, s) = plant.evaluate_pass::<f64, true>(&q[k], &qd[k], vessel);
+                    let s = s.unwrap();
+                    for i in 0..N {
+                        same_bits(&format!("{name} q̈[{i}]"), a[i], k, want[i]);
+                        same_bits(&format!("{name} h[{i}]"), terms.bias[i], k, t.bias[i]);
+                        for j in 0..N {
+                            same_bits(
+                                &format!("{name} M[{i},{j}]"),
+                                terms.mass_matrix[(i, j)],
+                                k,
+                                t.mass_matrix[(i, j)],
+                            );
+                        }
+                    }
+                    for c in 0..3 {
+                        same_bits(
+                            &format!("{name} ṗ[{c}]"),
+                            terms.payload_velocity[c],
+                            k,
+                            t.payload_velocity[c],
+                        );
+                    }
+                    same_bits(&format!("{name} T"), terms.kinetic, k, t.kinetic);
+                    same_bits(&format!("{name} V"), terms.potential, k, t.potential);
+                    for r in 0..2 {
+                        let (l, f) = (&sway[r], &s[r]);
+                        same_bits(&format!("{name} δ{r}"), l.re, k, f.re);
+                        same_bits(&format!("{name} δ̇{r}"), l.v1, k, f.v1);
+                        same_bits(&format!("{name} δ̈{r}"), l.v2, k, f.v2);
+                        for i in 0..N {
+                            same_bits(&format!("{name} ∂δ{r}/∂q{i}"), l.grad[i], k, f.grad[i]);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn every_lane_is_its_own_f64_pass_to_the_bit() {
+        check(LabGantry2dParams::default());
+        check(LabGantry3dParams::default());
+        check(GantryCrane2dParams::default());
+        check(GantryCrane3dParams::default());
+        check(BoomCrane2dParams::default());
+        check(BoomCrane3dParams::default());
+    }
+
+    #[test]
+    fn a_nan_in_one_lane_stays_in_it_and_fails_the_solve() {
+        let plant = Plant::new(BoomCrane3dParams::default()).unwrap();
+        let base = plant.model.exercise_initial();
+        let mut q = [base.q; W];
+        q[2][3] = f64::NAN;
+        let qd = [base.qd; W];
+        let vessel = [[0.0, 0.0, 0.3, 0.02, -0.015, 0.0], [0.0; 6], [0.0; 6]];
+        let vl = vessel.map(|row| row.map(Lanes::<W>::splat));
+        let terms = plant.inertial_terms(&gather(&q), &gather(&qd), &vl);
+        let want = plant.inertial_terms(&base.q, &base.qd, &vessel);
+        for k in [0, 1, 3] {
+            for i in 0..5 {
+                same_bits("h", terms.bias[i], k, want.bias[i]);
+            }
+        }
+        assert!(terms.bias.iter().any(|h| h.0[2].is_nan()));
+        let ext = External::<Lanes<W>, 5> {
+            vessel: vl,
+            disturbance: SVector::from_element(Lanes::splat(0.0)),
+            wind_velocity_m_s: [0.0; 2],
+        };
+        let u = [Lanes::splat(0.0); 3];
+        assert!(plant
+            .acceleration_generic(&gather(&q), &gather(&qd), &u, &ext, false)
+            .is_none());
+    }
+
+    /// The public lane call, four twins on four different vessels: each
+    /// entry is its twin's own `inertial_terms_and_ground_sway`.
+    #[test]
+    fn the_terms_and_sway_of_four_twins_on_four_vessels_are_each_their_own() {
+        let plant = Plant::new(BoomCrane3dParams::default()).unwrap();
+        let base = plant.model.exercise_initial();
+        let q: [SVector<f64, 5>; W] =
+            std::array::from_fn(|k| base.q + SVector::from_element(0.01 * k as f64));
+        let qd: [SVector<f64, 5>; W] =
+            std::array::from_fn(|k| base.qd + SVector::from_element(0.02 - 0.01 * k as f64));
+        let vessels: [[[f64; 6]; 3]; W] = std::array::from_fn(|k| {
+            let k = k as f64;
+            [
+                [0.0, 0.0, 0.3 * k, 0.02 - 0.01 * k, -0.015, 0.01 * k],
+                [0.0, 0.0, 0.2, -0.01 * k, 0.02, 0.004],
+                [0.0, 0.0, -0.4, 0.03, 0.01 * k, -0.002],
+            ]
+        });
+        let vl = vessel_lanes(&vessels).expect("every angle moves in every lane");
+        let got = plant.inertial_terms_and_ground_sway_lanes(&gather(&q), &gather(&qd), &vl);
+        for k in 0..W {
+            let (t, s) = plant.inertial_terms_and_ground_sway(&q[k], &qd[k], &vessels[k]);
+            let (gt, gs) = &got[k];
+            let bits = |a: &[f64], b: &[f64]| {
+                a.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+                    == b.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+            };
+            assert!(
+                bits(gt.mass_matrix.as_slice(), t.mass_matrix.as_slice()),
+                "M, lane {k}"
+            );
+            assert!(bits(gt.bias.as_slice(), t.bias.as_slice()), "h, lane {k}");
+            assert!(bits(
+                gt.payload_jacobian.as_slice(),
+                t.payload_jacobian.as_slice()
+            ));
+            assert!(bits(&gt.payload_velocity, &t.payload_velocity));
+            assert!(bits(&[gt.kinetic, gt.potential], &[t.kinetic, t.potential]));
+            assert!(bits(&gs.delta, &s.delta), "δ, lane {k}");
+            assert!(bits(&gs.rate, &s.rate), "δ̇, lane {k}");
+            assert!(
+                bits(gs.jacobian.as_slice(), s.jacobian.as_slice()),
+                "∂δ/∂q, lane {k}"
+            );
+        }
+        // Gathered back, the terms are the lanes' own.
+        let again = InertialTerms::gather(got.each_ref().map(|(t, _)| t));
+        for (k, (terms, _)) in got.iter().enumerate() {
+            assert_eq!(again.lane(k).mass_matrix, terms.mass_matrix);
+            assert_eq!(again.lane(k).bias, terms.bias);
+        }
+    }
+
+    #[test]
+    fn lanes_with_an_angle_still_in_some_and_moving_in_others_are_refused() {
+        let moving = [[0.0, 0.0, 0.3, 0.02, -0.015, 0.01], [0.0; 6], [0.0; 6]];
+        let mut no_yaw = moving;
+        no_yaw[0][5] = 0.0;
+        assert!(vessel_lanes(&[moving; W]).is_some());
+        assert!(vessel_lanes(&[no_yaw; W]).is_some());
+        assert!(vessel_lanes(&[moving, moving, no_yaw, moving]).is_none());
+        // Heave (not an angle) may differ: the pass masks only angles.
+        let mut calm_heave = moving;
+        calm_heave[0][2] = 0.0;
+        assert!(vessel_lanes(&[moving, calm_heave, moving, moving]).is_some());
+    }
+}

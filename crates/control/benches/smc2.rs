@@ -1,6 +1,9 @@
 //! What one sample of the 2-SMC costs, and of what: the nominal model's
 //! pass (with and without the ground-frame sway), the whole `control`
-//! call with the capacity bench's 20 substeps, and with one.
+//! call with the capacity bench's 20 substeps, and with one; and four
+//! twins' samples one at a time against their passes taken over SIMD
+//! lanes, as the service's workers take them (after checking that both
+//! give the same bits).
 //!
 //! The capacity bench of issue #4 (`bench/service-boom-3d-smc2.json`)
 //! samples the 2-SMC at every step of the 3-D boom; this says where that
@@ -15,13 +18,16 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use cranetwin_control::controller::{Controller, Measurement, Setpoint};
+use cranetwin_control::controller::{Controller, GivenPass, Measurement, Setpoint};
 use cranetwin_control::nominal::{nominal_terms_and_ground_sway, nominal_terms_static};
 use cranetwin_control::second_order::{
     SecondOrderGains, SecondOrderSlidingMode, SigmaM, SwayFrame,
 };
 use cranetwin_dynamics::exercise::{exercise_sea, Exercise};
+use cranetwin_dynamics::lanes::Lanes;
 use cranetwin_dynamics::model::BoomCrane3dParams;
+use cranetwin_dynamics::plant::lanes::vessel_lanes;
+use cranetwin_dynamics::plant::vessel_arrays;
 use cranetwin_dynamics::spec::ModelSpec;
 use cranetwin_dynamics::Plant;
 use nalgebra::{DMatrix, DVector, SVector};
@@ -95,46 +101,108 @@ fn main() {
 
     let mut law20 = SecondOrderSlidingMode::new(plant(), gains(20)).expect("the gains");
     let mut law1 = SecondOrderSlidingMode::new(plant(), gains(1)).expect("the gains");
+    let four_laws = || {
+        std::array::from_fn(|_| SecondOrderSlidingMode::new(plant(), gains(20)).expect("the gains"))
+    };
+    let (mut alone, mut lanes): ([SecondOrderSlidingMode<BoomCrane3dParams, 5>; 4], _) =
+        (four_laws(), four_laws());
     let mut u = [0.0; 3];
+    // Four twins' samples through one pass over lanes, as the service's
+    // workers take them (cranetwin_twin::step_lanes).
+    let in_lanes = |laws: &mut [SecondOrderSlidingMode<BoomCrane3dParams, 5>; 4],
+                    four: &[Measurement<5>],
+                    u: &mut [[f64; 3]; 4]| {
+        let vessels: [[[f64; 6]; 3]; 4] = std::array::from_fn(|k| {
+            vessel_arrays(
+                &model
+                    .effective_vessel(four[k].t, &four[k].vessel)
+                    .expect("a sea"),
+            )
+        });
+        let vessel = vessel_lanes(&vessels).expect("the sea moves every angle");
+        let q = SVector::from_fn(|i, _| Lanes(std::array::from_fn(|k| four[k].q[i])));
+        let qd = SVector::from_fn(|i, _| Lanes(std::array::from_fn(|k| four[k].qd[i])));
+        let passes = model.inertial_terms_and_ground_sway_lanes(&q, &qd, &vessel);
+        for (k, (terms, sway)) in passes.iter().enumerate() {
+            laws[k]
+                .control_given(&four[k], &setpoint, &mut u[k], GivenPass { terms, sway })
+                .expect("a sample");
+        }
+    };
+    // The two ways give the same bits (on laws of their own).
+    {
+        let (mut a, mut b) = (four_laws(), four_laws());
+        let (mut ua, mut ub) = ([[0.0; 3]; 4], [[0.0; 3]; 4]);
+        for four in ms.chunks_exact(4).take(100) {
+            for k in 0..4 {
+                a[k].control(&four[k], &setpoint, &mut ua[k])
+                    .expect("a sample");
+            }
+            in_lanes(&mut b, four, &mut ub);
+            assert_eq!(
+                ua.map(|u| u.map(f64::to_bits)),
+                ub.map(|u| u.map(f64::to_bits)),
+                "the lanes' samples are not the samples alone"
+            );
+        }
+    }
+    let mut u4 = [[0.0; 3]; 4];
     let names = [
         "nominal pass (M, h, E)",
         "nominal pass with the ground-frame sway",
         "control, 20 substeps",
         "control, 1 substep",
+        "control, four twins one at a time",
+        "control, four twins, the pass over lanes",
     ];
-    let mut run = |variant: usize, m: &Measurement<5>| match variant {
+    // Each variant takes four samples (one of four twins, or four of one).
+    let mut run = |variant: usize, four: &[Measurement<5>]| match variant {
         0 => {
-            black_box(nominal_terms_static(&model, black_box(m), true).expect("a sample"));
+            for m in four {
+                black_box(nominal_terms_static(&model, black_box(m), true).expect("a sample"));
+            }
         }
         1 => {
-            black_box(nominal_terms_and_ground_sway(&model, black_box(m), true).expect("a sample"));
+            for m in four {
+                black_box(
+                    nominal_terms_and_ground_sway(&model, black_box(m), true).expect("a sample"),
+                );
+            }
         }
-        2 => {
-            law20
-                .control(black_box(m), &setpoint, &mut u)
-                .expect("a sample");
-            black_box(&u);
+        2 | 3 => {
+            let law = if variant == 2 { &mut law20 } else { &mut law1 };
+            for m in four {
+                law.control(black_box(m), &setpoint, &mut u)
+                    .expect("a sample");
+                black_box(&u);
+            }
+        }
+        4 => {
+            for (law, m) in alone.iter_mut().zip(four) {
+                law.control(black_box(m), &setpoint, &mut u)
+                    .expect("a sample");
+                black_box(&u);
+            }
         }
         _ => {
-            law1.control(black_box(m), &setpoint, &mut u)
-                .expect("a sample");
-            black_box(&u);
+            in_lanes(&mut lanes, black_box(four), &mut u4);
+            black_box(&u4);
         }
     };
     // The host's speed drifts within minutes: the variants take turns,
     // round after round, and each is read by its fastest round.
     let rounds = 5;
-    let mut ns = [[0.0; 5]; 4];
+    let mut ns = [[0.0; 5]; 6];
     for round in 0..rounds {
         for (variant, row) in ns.iter_mut().enumerate() {
-            for m in ms.iter().take(calls / 10) {
-                run(variant, m);
+            for four in ms.chunks_exact(4).take(calls / 40) {
+                run(variant, four);
             }
             let start = Instant::now();
-            for m in &ms {
-                run(variant, m);
+            for four in ms.chunks_exact(4) {
+                run(variant, four);
             }
-            row[round] = start.elapsed().as_secs_f64() * 1e9 / calls as f64;
+            row[round] = start.elapsed().as_secs_f64() * 1e9 / (calls / 4 * 4) as f64;
         }
     }
     println!("2-SMC on the 3-D boom, {calls} samples a variant and round, ns a sample:");

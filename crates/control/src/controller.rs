@@ -103,7 +103,7 @@ pub trait Controller<const N: usize>: Send {
         m: &Measurement<N>,
         r: &Setpoint<N>,
         u: &mut [f64],
-        given: &GivenPass<N>,
+        given: GivenPass<'_, N>,
     ) -> Result<(), ControlError> {
         let _ = given;
         self.control(m, r, u)
@@ -240,7 +240,7 @@ impl<const N: usize> Sampled<N> {
         &mut self,
         m: &Measurement<N>,
         r: &Setpoint<N>,
-        given: Option<&GivenPass<N>>,
+        given: Option<GivenPass<'_, N>>,
     ) -> Result<&[f64], ControlError> {
         if self.due(m.t) {
             match given {

@@ -59,11 +59,13 @@ pub fn nominal_terms_and_ground_sway<M: CraneModel<N>, const N: usize>(
 
 /// The pass of [`nominal_terms_and_ground_sway`] (`M`, `φ` and the
 /// ground-frame sway at the measured state and vessel) evaluated by a
-/// caller, for [`crate::controller::Controller::control_given`].
+/// caller, for [`crate::controller::Controller::control_given`]. It
+/// borrows them: a pass is about 500 bytes, and a group's four would be
+/// copied on every step.
 #[derive(Debug, Clone, Copy)]
-pub struct GivenPass<const N: usize> {
-    pub terms: InertialTerms<f64, N>,
-    pub sway: GroundSwayJets<N>,
+pub struct GivenPass<'a, const N: usize> {
+    pub terms: &'a InertialTerms<f64, N>,
+    pub sway: &'a GroundSwayJets<N>,
 }
 
 /// [`nominal_terms_and_ground_sway`] with its pass `given`: the same
@@ -72,9 +74,9 @@ pub fn nominal_terms_given<M: CraneModel<N>, const N: usize>(
     model: &Plant<M, N>,
     m: &Measurement<N>,
     use_vessel: bool,
-    given: &GivenPass<N>,
+    given: GivenPass<'_, N>,
 ) -> Result<(StaticNominalTerms<N>, GroundSwayJets<N>), ControlError> {
-    static_terms_with(model, m, use_vessel, |_| (given.terms, given.sway))
+    static_terms_with(model, m, use_vessel, |_| (*given.terms, *given.sway))
 }
 
 fn static_terms_with<M: CraneModel<N>, const N: usize, X>(

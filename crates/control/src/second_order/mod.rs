@@ -555,7 +555,7 @@ impl<M: CraneModel<N>, const N: usize> Controller<N> for SecondOrderSlidingMode<
         m: &Measurement<N>,
         r: &Setpoint<N>,
         out: &mut [f64],
-        given: &GivenPass<N>,
+        given: GivenPass<'_, N>,
     ) -> Result<(), ControlError> {
         if self.gains.sway != SwayFrame::Ground {
             return self.control(m, r, out);
@@ -791,7 +791,15 @@ mod tests {
             let (mut u_own, mut u_given) = ([0.0; 3], [0.0; 3]);
             own.control(&m, &r, &mut u_own).unwrap();
             given
-                .control_given(&m, &r, &mut u_given, &GivenPass { terms, sway })
+                .control_given(
+                    &m,
+                    &r,
+                    &mut u_given,
+                    GivenPass {
+                        terms: &terms,
+                        sway: &sway,
+                    },
+                )
                 .unwrap();
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&u_own), bits(&u_given), "u at sample {k}");

@@ -26,7 +26,7 @@ use cranetwin_dynamics::integrate::State;
 use cranetwin_dynamics::lanes::Lanes;
 use cranetwin_dynamics::model::*;
 use cranetwin_dynamics::plant::lanes::vessel_lanes;
-use cranetwin_dynamics::plant::{vessel_arrays, External, InertialTerms};
+use cranetwin_dynamics::plant::{vessel_arrays, External, GroundSwayJets, InertialTerms};
 use cranetwin_dynamics::spec::AnyPlant;
 use cranetwin_dynamics::{CraneModel, Environment, Plant};
 use nalgebra::SVector;
@@ -116,14 +116,16 @@ where
     let given = one_plant
         .then(|| controller_passes(&runs, &begun))
         .flatten();
-    let mut k = 0;
-    let prepared: [Prepared<N>; LANES] = begun.map(|b| {
-        let p = match b {
-            Err(ended) => Prepared::Ended(ended),
-            Ok(b) => runs[k].finish(rows[k], b, given.as_ref().map(|g| &g[k])),
-        };
-        k += 1;
-        p
+    let prepared: [Prepared<N>; LANES] = std::array::from_fn(|k| match &begun[k] {
+        Err(ended) => Prepared::Ended(*ended),
+        Ok(b) => runs[k].finish(
+            rows[k],
+            b,
+            given.as_ref().map(|g| GivenPass {
+                terms: &g[k].0,
+                sway: &g[k].1,
+            }),
+        ),
     });
     let pending = prepared.each_ref().map(|p| match p {
         Prepared::Integrate(p) => Some(p),
@@ -169,7 +171,7 @@ where
 fn controller_passes<M: CraneModel<N>, const N: usize>(
     runs: &[&mut Stepper<M, N>; LANES],
     begun: &[Result<Begun<N>, StepStatus>; LANES],
-) -> Option<[GivenPass<N>; LANES]>
+) -> Option<[(InertialTerms<f64, N>, GroundSwayJets<N>); LANES]>
 where
     Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,
 {
@@ -186,10 +188,11 @@ where
     let m = |k: usize| &begun[k].as_ref().expect("checked above").m;
     let q = SVector::from_fn(|i, _| Lanes(std::array::from_fn(|k| m(k).q[i])));
     let qd = SVector::from_fn(|i, _| Lanes(std::array::from_fn(|k| m(k).qd[i])));
-    let passes = runs[0]
-        .plant
-        .inertial_terms_and_ground_sway_lanes(&q, &qd, &vessel);
-    Some(passes.map(|(terms, sway)| GivenPass { terms, sway }))
+    Some(
+        runs[0]
+            .plant
+            .inertial_terms_and_ground_sway_lanes(&q, &qd, &vessel),
+    )
 }
 
 /// The group's RK4 step over lanes, the same operations in the same order

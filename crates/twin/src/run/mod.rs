@@ -617,7 +617,7 @@ where
     fn prepare(&mut self, row: &mut [f64]) -> Prepared<N> {
         match self.begin() {
             Err(ended) => Prepared::Ended(ended),
-            Ok(begun) => self.finish(row, begun, None),
+            Ok(begun) => self.finish(row, &begun, None),
         }
     }
 
@@ -719,13 +719,13 @@ where
     fn finish(
         &mut self,
         row: &mut [f64],
-        begun: Begun<N>,
-        given: Option<&GivenPass<N>>,
+        begun: &Begun<N>,
+        given: Option<GivenPass<'_, N>>,
     ) -> Prepared<N> {
         let Begun { env, sp, m } = begun;
         let t = m.t;
         if self.fault.is_none() {
-            match self.ctl.output_given(&m, &sp, given) {
+            match self.ctl.output_given(m, sp, given) {
                 Ok(u) => self.u_held.copy_from_slice(u),
                 Err(e) => {
                     self.fault = Some(Fault {
@@ -767,10 +767,10 @@ where
                 .ctl
                 .law()
                 .inertial_terms()
-                .is_some_and(|s| s.belong_to(&m));
+                .is_some_and(|s| s.belong_to(m));
         Prepared::Integrate(Pending {
             t,
-            env,
+            env: *env,
             first_from_controller,
         })
     }

@@ -624,6 +624,7 @@ where
     /// [`Self::prepare`] up to the controller's sample: the run's end
     /// (`Err`, with its status, once it has ended), payload changes, the
     /// feed's staleness, the environment and the references at `t`.
+    #[inline(always)]
     fn begin(&mut self) -> Result<Begun<N>, StepStatus> {
         let t = self.k as f64 * self.h;
         if self.ended {
@@ -716,6 +717,7 @@ where
     /// The rest of [`Self::prepare`] after [`Self::begin`]: the
     /// controller's sample (with its nominal pass `given`, if evaluated
     /// for it), the row, and whether the run ends here.
+    #[inline(always)]
     fn finish(
         &mut self,
         row: &mut [f64],

@@ -1855,19 +1855,22 @@ fn a_held_up_paced_run_counts_the_time_it_was_stale() {
     assert!((0.25..1.5).contains(&stale), "{stale} s stale");
 }
 
-/// Five paced twins of one model on one worker: four of them are stepped
-/// together, the plant over SIMD lanes (`cranetwin_lane_steps_total`), and
-/// every twin's stored trajectory is the one a service stepping each twin
-/// alone (`step_in_lanes = false`) stores, byte for byte.
+/// Five paced twins of one plant on one worker, the capacity bench's 2-SMC
+/// on the 3-D boom at sea: four of them are stepped together, the plant's
+/// stages and the controllers' nominal pass over SIMD lanes
+/// (`cranetwin_lane_steps_total`), and every twin's stored trajectory is
+/// the one a service stepping each twin alone (`step_in_lanes = false`)
+/// stores, byte for byte.
 #[test]
 fn paced_twins_stepped_in_lanes_store_what_they_store_alone() {
+    let boom: Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("bench/service-boom-3d-smc2.json")).unwrap(),
+    )
+    .unwrap();
     let trajectories = |name: &str, config: &str| -> (Vec<String>, f64) {
         let (_dir, svc) = start_configured(name, config);
-        let motion = json!({"kind": "regular", "waves": {
-            "heave": [{"amplitude": 0.3, "angular_frequency_rad_s": 0.8}],
-            "roll": [{"amplitude": 0.02, "angular_frequency_rad_s": 0.6}]}});
         let twins: Vec<String> = (0..5)
-            .map(|_| create_twin(&svc, &gantry_twin(motion.clone())))
+            .map(|_| create_twin(&svc, &twin_from_scenario(&boom)))
             .collect();
         let runs: Vec<String> = twins
             .iter()
@@ -1876,7 +1879,7 @@ fn paced_twins_stepped_in_lanes_store_what_they_store_alone() {
                 start_transfer(
                     &svc,
                     twin,
-                    &json!({"target": {"y": 0.5 + 0.2 * k as f64},
+                    &json!({"target": {"alpha": 0.05 + 0.02 * k as f64},
                             "planner": {"kind": "smooth_step", "duration_s": 1.5},
                             "settle_s": 0.5}),
                 )

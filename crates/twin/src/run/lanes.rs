@@ -1,25 +1,32 @@
-//! Stepping runs of one model together, the plant's RK4 stages over SIMD
-//! lanes.
+//! Stepping runs of one plant together, the plant's RK4 stages and the
+//! controllers' nominal pass over SIMD lanes.
 //!
 //! Each run still prepares its own step: its row, its references, its
-//! controller's sample ([`Stepper::prepare`]). Then the plant's four RK4
-//! stages of all [`LANES`] runs go through one pass over
-//! [`Lanes`](cranetwin_dynamics::lanes::Lanes), which costs about what two
-//! `f64` passes do. Every lane holds exactly the bits its run's own `f64`
-//! step gives, so grouping changes no number: the tests step runs both
-//! ways and compare every row.
+//! controller's sample ([`Stepper::begin`], [`Stepper::finish`]). When the
+//! four controllers' samples would each evaluate exactly the pass a plant
+//! evaluates (a 2-SMC on the ground-frame sway whose nominal model is its
+//! plant), that pass is evaluated once for the four, over lanes, and each
+//! controller samples with its own lane (`Controller::control_given`).
+//! Then the plant's four RK4 stages of all [`LANES`] runs go through one
+//! pass over [`Lanes`](cranetwin_dynamics::lanes::Lanes), which costs
+//! about what two `f64` passes do. Every lane holds exactly the bits its
+//! run's own `f64` step gives, so grouping changes no number: the tests
+//! step runs both ways and compare every row.
 //!
 //! The lanes are taken only when nothing in the step needs a run to
 //! decide alone. Any of these makes the group step its runs one at a time,
-//! from scratch, with nothing of the lane attempt kept: a run that does not
-//! integrate this step (ended, faulted); runs of different steps; a stage
-//! that a run's own step would refuse (a state outside the model, a
-//! non-finite input or vessel, a singular mass matrix, a non-finite
+//! from scratch, with nothing of the lane attempt kept: runs of different
+//! plants (model or parameters: the pass evaluates one plant); a run that
+//! does not integrate this step (ended, faulted); runs of different steps;
+//! a stage that a run's own step would refuse (a state outside the model,
+//! a non-finite input or vessel, a singular mass matrix, a non-finite
 //! acceleration or state); lanes with different winds, or with a vessel
 //! angle at rest in some and not in others (the pass skips a still angle's
 //! terms only when it is still in every lane); the controller's `M` and
 //! `h` at hand for some runs and not for others. The one-at-a-time step is
-//! then the run's ordinary step, with its ordinary errors.
+//! then the run's ordinary step, with its ordinary errors. The
+//! controllers' pass is taken over lanes on the same terms, and only when
+//! all four sample in this step; else each evaluates its own.
 
 use cranetwin_control::controller::GivenPass;
 use cranetwin_dynamics::integrate::State;

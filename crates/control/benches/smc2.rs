@@ -24,7 +24,7 @@ use cranetwin_control::second_order::{
     SecondOrderGains, SecondOrderSlidingMode, SigmaM, SwayFrame,
 };
 use cranetwin_dynamics::exercise::{exercise_sea, Exercise};
-use cranetwin_dynamics::lanes::Lanes;
+use cranetwin_dynamics::lanes::gather;
 use cranetwin_dynamics::model::BoomCrane3dParams;
 use cranetwin_dynamics::plant::lanes::vessel_lanes;
 use cranetwin_dynamics::plant::vessel_arrays;
@@ -120,10 +120,10 @@ fn main() {
             )
         });
         let vessel = vessel_lanes(&vessels).expect("the sea moves every angle");
-        let q = SVector::from_fn(|i, _| Lanes(std::array::from_fn(|k| four[k].q[i])));
-        let qd = SVector::from_fn(|i, _| Lanes(std::array::from_fn(|k| four[k].qd[i])));
+        let q = gather(std::array::from_fn(|k| &four[k].q));
+        let qd = gather(std::array::from_fn(|k| &four[k].qd));
         let passes = model.inertial_terms_and_ground_sway_lanes(&q, &qd, &vessel);
-        for (k, (terms, sway)) in passes.iter().enumerate() {
+        for (k, (terms, sway)) in passes.per_twin.iter().enumerate() {
             laws[k]
                 .control_given(&four[k], &setpoint, &mut u[k], GivenPass { terms, sway })
                 .expect("a sample");

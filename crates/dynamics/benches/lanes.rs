@@ -20,7 +20,7 @@ fn main() {
     use std::time::Instant;
 
     use cranetwin_dynamics::exercise::{exercise_sea, Exercise};
-    use cranetwin_dynamics::lanes::Lanes;
+    use cranetwin_dynamics::lanes::{gather, Lanes};
     use cranetwin_dynamics::model::BoomCrane3dParams;
     use cranetwin_dynamics::plant::{vessel_arrays, External};
     use cranetwin_dynamics::spec::ModelSpec;
@@ -75,10 +75,8 @@ fn main() {
         scalar: &dyn Fn(&Q, &Q) -> Q,
         calls: usize,
     ) -> f64 {
-        let q =
-            SVector::<Lanes<W>, 5>::from_fn(|i, _| Lanes(std::array::from_fn(|k| twins[k].0[i])));
-        let qd =
-            SVector::<Lanes<W>, 5>::from_fn(|i, _| Lanes(std::array::from_fn(|k| twins[k].1[i])));
+        let q = gather::<5, W>(std::array::from_fn(|k| &twins[k].0));
+        let qd = gather::<5, W>(std::array::from_fn(|k| &twins[k].1));
         let ext_l = External::<Lanes<W>, 5> {
             vessel: ext.vessel.map(|r| r.map(Lanes::splat)),
             disturbance: SVector::from_element(Lanes::splat(0.0)),

@@ -25,6 +25,7 @@ use std::ops::{
     Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Rem, RemAssign, Sub, SubAssign,
 };
 
+use nalgebra::SVector;
 use num_dual::{DualNum, DualStruct, Mappable};
 use num_traits::{FromPrimitive, Inv, Num, One, Signed, Zero};
 
@@ -54,6 +55,19 @@ impl<const W: usize> Lanes<W> {
         }
         Lanes(r)
     }
+}
+
+/// `W` twins' vectors as one vector over lanes: lane `k` of entry `i` is
+/// `per_lane[k][i]`.
+pub fn gather<const N: usize, const W: usize>(
+    per_lane: [&SVector<f64, N>; W],
+) -> SVector<Lanes<W>, N> {
+    SVector::from_fn(|i, _| Lanes(std::array::from_fn(|k| per_lane[k][i])))
+}
+
+/// Lane `k` of a vector over lanes: twin `k`'s vector.
+pub fn lane<const N: usize, const W: usize>(v: &SVector<Lanes<W>, N>, k: usize) -> SVector<f64, N> {
+    v.map(|x| x.0[k])
 }
 
 /// `$a $op $b` lane by lane: one packed instruction for 4 lanes on AVX

@@ -60,10 +60,19 @@ impl<const N: usize, const W: usize> InertialTerms<Lanes<W>, N> {
     }
 }
 
+/// [`Plant::inertial_terms_and_ground_sway_lanes`]: the `W` twins' terms
+/// over lanes, as the pass left them (for a caller that goes on in
+/// lanes), and each twin's terms and sway.
+#[derive(Debug, Clone, Copy)]
+pub struct TermsAndSwayLanes<const N: usize, const W: usize> {
+    pub in_lanes: InertialTerms<Lanes<W>, N>,
+    pub per_twin: [(InertialTerms<f64, N>, GroundSwayJets<N>); W],
+}
+
 impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     /// [`Plant::inertial_terms_and_ground_sway`] of `W` twins from one
     /// pass over lanes: lane `k` of `q`, `q̇` and `vessel` is twin `k`'s
-    /// state, and entry `k` of the answer its terms and sway, the bits of
+    /// state, and entry `k` of `per_twin` its terms and sway, the bits of
     /// its own call. `vessel` comes from [`vessel_lanes`], which refuses
     /// lanes the pass would not treat alike.
     pub fn inertial_terms_and_ground_sway_lanes<const W: usize>(
@@ -71,23 +80,18 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         q: &SVector<Lanes<W>, N>,
         qd: &SVector<Lanes<W>, N>,
         vessel: &[[Lanes<W>; 6]; 3],
-    ) -> [(InertialTerms<f64, N>, GroundSwayJets<N>); W] {
+    ) -> TermsAndSwayLanes<N, W> {
         let (terms, sway) = self.evaluate_pass::<Lanes<W>, true>(q, qd, vessel);
         let sway = sway.expect("asked for the sway");
-        std::array::from_fn(|k| {
-            let mut jacobian = SMatrix::<f64, 2, N>::zeros();
-            for (r, x) in sway.iter().enumerate() {
-                for i in 0..N {
-                    jacobian[(r, i)] = x.grad[i].0[k];
-                }
-            }
-            let jets = GroundSwayJets {
-                delta: [sway[0].re.0[k], sway[1].re.0[k]],
-                rate: [sway[0].v1.0[k], sway[1].v1.0[k]],
-                jacobian,
-            };
-            (terms.lane(k), jets)
-        })
+        TermsAndSwayLanes {
+            in_lanes: terms,
+            per_twin: std::array::from_fn(|k| {
+                (
+                    terms.lane(k),
+                    GroundSwayJets::from_path(&sway, |x: Lanes<W>| x.0[k]),
+                )
+            }),
+        }
     }
 }
 
@@ -109,7 +113,7 @@ mod tests {
     const W: usize = 4;
 
     fn gather<const N: usize>(per_lane: &[SVector<f64, N>; W]) -> SVector<Lanes<W>, N> {
-        SVector::from_fn(|i, _| Lanes(std::array::from_fn(|k| per_lane[k][i])))
+        crate::lanes::gather(per_lane.each_ref())
     }
 
     fn same_bits(what: &str, lanes: Lanes<W>, k: usize, want: f64) {
@@ -297,7 +301,9 @@ mod tests {
             ]
         });
         let vl = vessel_lanes(&vessels).expect("every angle moves in every lane");
-        let got = plant.inertial_terms_and_ground_sway_lanes(&gather(&q), &gather(&qd), &vl);
+        let got = plant
+            .inertial_terms_and_ground_sway_lanes(&gather(&q), &gather(&qd), &vl)
+            .per_twin;
         for k in 0..W {
             let (t, s) = plant.inertial_terms_and_ground_sway(&q[k], &qd[k], &vessels[k]);
             let (gt, gs) = &got[k];

@@ -110,17 +110,19 @@ type Fused<S, const N: usize> = PathJet<S, f64, Const<N>>;
 
 impl<const N: usize> GroundSwayJets<N> {
     /// From the sway evaluated on the fused pass: value, Jacobian (its
-    /// gradient) and rate (its first derivative along the motion).
-    fn from_path(d: &[Fused<f64, N>; 2]) -> Self {
+    /// gradient) and rate (its first derivative along the motion), each
+    /// number read by `f64_of` (the number itself over `f64`, one lane's
+    /// value over lanes).
+    fn from_path<S: Real>(d: &[Fused<S, N>; 2], f64_of: impl Fn(S) -> f64) -> Self {
         let mut jacobian = SMatrix::<f64, 2, N>::zeros();
         for (r, x) in d.iter().enumerate() {
             for k in 0..N {
-                jacobian[(r, k)] = x.grad[k];
+                jacobian[(r, k)] = f64_of(x.grad[k]);
             }
         }
         GroundSwayJets {
-            delta: [d[0].re, d[1].re],
-            rate: [d[0].v1, d[1].v1],
+            delta: [f64_of(d[0].re), f64_of(d[1].re)],
+            rate: [f64_of(d[0].v1), f64_of(d[1].v1)],
             jacobian,
         }
     }
@@ -291,7 +293,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         let (terms, sway) = self.evaluate_pass::<f64, true>(q, qd, vessel);
         (
             terms,
-            GroundSwayJets::from_path(&sway.expect("asked for the sway")),
+            GroundSwayJets::from_path(&sway.expect("asked for the sway"), |x| x),
         )
     }
 

@@ -30,10 +30,10 @@
 
 use cranetwin_control::controller::GivenPass;
 use cranetwin_dynamics::integrate::State;
-use cranetwin_dynamics::lanes::Lanes;
+use cranetwin_dynamics::lanes::{gather, lane, Lanes};
 use cranetwin_dynamics::model::*;
-use cranetwin_dynamics::plant::lanes::vessel_lanes;
-use cranetwin_dynamics::plant::{vessel_arrays, External, GroundSwayJets, InertialTerms};
+use cranetwin_dynamics::plant::lanes::{vessel_lanes, TermsAndSwayLanes};
+use cranetwin_dynamics::plant::{vessel_arrays, External, InertialTerms};
 use cranetwin_dynamics::spec::AnyPlant;
 use cranetwin_dynamics::{CraneModel, Environment, Plant};
 use nalgebra::SVector;
@@ -129,8 +129,8 @@ where
             rows[k],
             b,
             given.as_ref().map(|g| GivenPass {
-                terms: &g[k].0,
-                sway: &g[k].1,
+                terms: &g.per_twin[k].0,
+                sway: &g.per_twin[k].1,
             }),
         ),
     });
@@ -140,7 +140,13 @@ where
     });
     let all_integrate = one_plant && pending.iter().all(Option::is_some);
     let done = all_integrate
-        .then(|| integrate_lanes(&runs, pending.map(|p| p.expect("all integrate"))))
+        .then(|| {
+            integrate_lanes(
+                &runs,
+                pending.map(|p| p.expect("all integrate")),
+                given.as_ref().map(|g| &g.in_lanes),
+            )
+        })
         .flatten();
     if let Some(done) = done {
         for (run, (state, carried)) in runs.iter_mut().zip(done) {
@@ -178,23 +184,26 @@ where
 fn controller_passes<M: CraneModel<N>, const N: usize>(
     runs: &[&mut Stepper<M, N>; LANES],
     begun: &[Result<Begun<N>, StepStatus>; LANES],
-) -> Option<[(InertialTerms<f64, N>, GroundSwayJets<N>); LANES]>
+) -> Option<TermsAndSwayLanes<N, LANES>>
 where
     Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,
 {
     let mut vessels = [[[0.0; 6]; 3]; LANES];
+    let mut measured = [None; LANES];
     for (k, run) in runs.iter().enumerate() {
-        let m = &begun[k].as_ref().ok()?.m;
-        if !run.takes_given_pass(begun[k].as_ref().ok()?) {
+        let b = begun[k].as_ref().ok()?;
+        if !run.takes_given_pass(b) {
             return None;
         }
+        let m = &b.m;
         run.plant.check_state(m.t, &m.q, &m.qd).ok()?;
         vessels[k] = vessel_arrays(&run.plant.effective_vessel(m.t, &m.vessel).ok()?);
+        measured[k] = Some(m);
     }
     let vessel = vessel_lanes(&vessels)?;
-    let m = |k: usize| &begun[k].as_ref().expect("checked above").m;
-    let q = SVector::from_fn(|i, _| Lanes(std::array::from_fn(|k| m(k).q[i])));
-    let qd = SVector::from_fn(|i, _| Lanes(std::array::from_fn(|k| m(k).qd[i])));
+    let m = measured.map(|m| m.expect("every run checked above"));
+    let q = gather(m.map(|m| &m.q));
+    let qd = gather(m.map(|m| &m.qd));
     Some(
         runs[0]
             .plant
@@ -205,11 +214,15 @@ where
 /// The group's RK4 step over lanes, the same operations in the same order
 /// as `Rk4::step` and `Plant::acceleration_given` per lane: each run's new
 /// state and the environment of its last stage, or `None` (nothing
-/// changed) where a run must step alone.
+/// changed) where a run must step alone. `controllers_in_lanes` are the
+/// controllers' `M` and `h` still in lanes, when their pass was taken over
+/// lanes ([`controller_passes`]): the first stage then takes them as they
+/// are rather than gathering each controller's copy back into lanes.
 #[allow(clippy::type_complexity)]
 fn integrate_lanes<M: CraneModel<N>, const N: usize>(
     runs: &[&mut Stepper<M, N>; LANES],
     pending: [&Pending<N>; LANES],
+    controllers_in_lanes: Option<&InertialTerms<L, N>>,
 ) -> Option<[(State<N>, (f64, Environment<N>)); LANES]>
 where
     Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,
@@ -237,10 +250,6 @@ where
         }))
     });
     let u = &u_lanes[..inputs];
-    let lanes_of = |v: [SVector<f64, N>; LANES]| -> SVector<L, N> {
-        SVector::from_fn(|i, _| Lanes(std::array::from_fn(|k| v[k][i])))
-    };
-    let lane_of = |v: &SVector<L, N>, k: usize| -> SVector<f64, N> { v.map(|x| x.0[k]) };
     let t: [f64; LANES] = std::array::from_fn(|k| pending[k].t);
 
     // One stage at the lanes' times `ts` and states, in `envs`.
@@ -256,7 +265,7 @@ where
         for k in 0..LANES {
             runs[k]
                 .plant
-                .check_state(ts[k], &lane_of(q, k), &lane_of(qd, k))
+                .check_state(ts[k], &lane(q, k), &lane(qd, k))
                 .ok()?;
             if envs[k].wind_velocity_m_s != wind {
                 return None;
@@ -270,7 +279,10 @@ where
         }
         let ext = External::<L, N> {
             vessel: vessel_lanes(&vessels)?,
-            disturbance: lanes_of(std::array::from_fn(|k| SVector::from(envs[k].disturbance))),
+            disturbance: gather(
+                std::array::from_fn::<_, LANES, _>(|k| SVector::from(envs[k].disturbance))
+                    .each_ref(),
+            ),
             wind_velocity_m_s: wind,
         };
         let qdd = match terms {
@@ -282,10 +294,12 @@ where
             .then_some(qdd)
     };
 
-    let q = lanes_of(std::array::from_fn(|k| runs[k].state.q));
-    let v = lanes_of(std::array::from_fn(|k| runs[k].state.qd));
+    let q = gather(runs.each_ref().map(|r| &r.state.q));
+    let v = gather(runs.each_ref().map(|r| &r.state.qd));
     let envs1: [Environment<N>; LANES] = std::array::from_fn(|k| pending[k].env);
-    let terms1 = if first_terms == LANES {
+    let terms1 = if first_terms == LANES && controllers_in_lanes.is_some() {
+        controllers_in_lanes.copied()
+    } else if first_terms == LANES {
         let mut terms = [None; LANES];
         for (k, run) in runs.iter().enumerate() {
             terms[k] = Some(&run.ctl.law().inertial_terms()?.terms);
@@ -335,8 +349,8 @@ where
     Some(std::array::from_fn(|k| {
         (
             State {
-                q: lane_of(&q_new, k),
-                qd: lane_of(&v_new, k),
+                q: lane(&q_new, k),
+                qd: lane(&v_new, k),
             },
             (t_end[k], envs4[k]),
         )

@@ -7,7 +7,6 @@
 //!
 //! Units are SI and angles radians throughout.
 
-pub mod cholesky;
 pub mod cpu;
 pub mod error;
 pub mod exercise;

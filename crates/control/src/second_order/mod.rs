@@ -35,7 +35,6 @@
 
 pub mod surface;
 
-use cranetwin_dynamics::cholesky::Cholesky;
 use cranetwin_dynamics::plant::GroundSwayJets;
 use cranetwin_dynamics::{CraneModel, Plant};
 use nalgebra::{DMatrix, DVector, Matrix4, SMatrix, SVector};
@@ -390,12 +389,9 @@ impl<M: CraneModel<N>, const N: usize> SecondOrderSlidingMode<M, N> {
             terms,
         });
         let fr = self.model.friction_force(&m.qd, true);
-        // nalgebra's factor and solves, to the bit, on fixed-size arrays
-        // (cranetwin_dynamics::cholesky): a quarter of a sample's time
-        // went to nalgebra's views of run-time size.
-        let chol =
-            Cholesky::new(&terms.mass_matrix).ok_or(ControlError::SingularInputGain { t: m.t })?;
-        let mut minv_e: SMatrix<f64, N, N> = chol.solve_first(&e_map, ma);
+        let chol = nalgebra::Cholesky::new(terms.mass_matrix)
+            .ok_or(ControlError::SingularInputGain { t: m.t })?;
+        let mut minv_e: SMatrix<f64, N, N> = chol.solve(&e_map);
         for c in ma..N {
             minv_e.column_mut(c).fill(0.0);
         }

@@ -11,7 +11,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::{GroundSwayJets, InertialTerms, PassBodies, Plant};
+use super::{GroundSwayJets, InertialTerms, Plant};
 use crate::lanes::Lanes;
 use crate::model::CraneModel;
 
@@ -81,19 +81,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         qd: &SVector<Lanes<W>, N>,
         vessel: &[[Lanes<W>; 6]; 3],
     ) -> TermsAndSwayLanes<N, W> {
-        self.inertial_terms_and_ground_sway_lanes_in(&mut PassBodies::new(), q, qd, vessel)
-    }
-
-    /// [`Self::inertial_terms_and_ground_sway_lanes`] on lent bodies
-    /// ([`PassBodies`]).
-    pub fn inertial_terms_and_ground_sway_lanes_in<const W: usize>(
-        &self,
-        bodies: &mut PassBodies<M, Lanes<W>, N>,
-        q: &SVector<Lanes<W>, N>,
-        qd: &SVector<Lanes<W>, N>,
-        vessel: &[[Lanes<W>; 6]; 3],
-    ) -> TermsAndSwayLanes<N, W> {
-        let (terms, sway) = self.evaluate_pass::<Lanes<W>, true>(&mut bodies.bodies, q, qd, vessel);
+        let (terms, sway) = self.evaluate_pass::<Lanes<W>, true>(q, qd, vessel);
         let sway = sway.expect("asked for the sway");
         TermsAndSwayLanes {
             in_lanes: terms,
@@ -171,7 +159,6 @@ mod tests {
         });
         let d: [SVector<f64, N>; W] =
             std::array::from_fn(|k| SVector::from_fn(|i, _| 0.1 * (k as f64 - i as f64)));
-        let mut lent = PassBodies::<M, Lanes<W>, N>::new();
         for law in [
             CoulombLaw::Sign,
             CoulombLaw::Tanh {
@@ -213,27 +200,13 @@ mod tests {
                 let a = plant
                     .acceleration_generic(&ql, &qdl, &ul, &ext_l, true)
                     .unwrap();
-                // The lanes' pass on bodies lent after a pass at another
-                // state: it must overwrite all it reads (`PassBodies`).
-                let elsewhere = ql.map(|x| x + Lanes::splat(0.3));
-                plant.inertial_terms_in(&mut lent, &elsewhere, &qdl, &ext_l.vessel);
-                let (terms, sway) = plant.evaluate_pass::<Lanes<W>, true>(
-                    &mut lent.bodies,
-                    &ql,
-                    &qdl,
-                    &ext_l.vessel,
-                );
+                let (terms, sway) = plant.evaluate_pass::<Lanes<W>, true>(&ql, &qdl, &ext_l.vessel);
                 let sway = sway.unwrap();
                 for k in 0..W {
                     let want = plant
                         .acceleration_generic(&q[k], &qd[k], &u[k], &ext(k), true)
                         .unwrap();
-                    let (t, s) = plant.evaluate_pass::<f64, true>(
-                        &mut Bodies::zeros(),
-                        &q[k],
-                        &qd[k],
-                        vessel,
-                    );
+                    let (t, s) = plant.evaluate_pass::<f64, true>(&q[k], &qd[k], vessel);
                     let s = s.unwrap();
                     for i in 0..N {
                         same_bits(&format!("{name} q̈[{i}]"), a[i], k, want[i]);

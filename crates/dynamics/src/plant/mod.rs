@@ -26,8 +26,6 @@
 //! for (an `N`-wide `DualVec`, a `Dual2`) to the bit; sharing the real part
 //! computes every sine and cosine of the angles once.
 
-use std::marker::PhantomData;
-
 use nalgebra::{Const, Matrix3, SMatrix, SVector, Vector3, U1};
 use num_dual::{Dual64, DualNum, DualVec};
 
@@ -109,40 +107,6 @@ pub struct GroundSwayJets<const N: usize> {
 
 /// The fused number of the plant's kinematics pass, over `S`.
 type Fused<S, const N: usize> = PathJet<S, f64, Const<N>>;
-
-/// The bodies a kinematics pass of model `M` writes, lent to the pass by
-/// a caller that makes several passes in a row (a group's controller pass
-/// and its four RK4 stages over lanes), so that they are zeroed once
-/// rather than at every pass: over four lanes they are 45 jets, 11.5 kB,
-/// and zeroing them was 3 % of the service's time.
-///
-/// A pass on lent bodies gives the bits of a pass on fresh ones because
-/// every model's kinematics is straight-line code that writes the same
-/// fields at every call: the fields it writes are overwritten whole, and
-/// those it does not write (a point's `in_world` on a boom, the unused
-/// points and rotors) stay as [`PassBodies::new`] left them. The type
-/// names the model so that one model's bodies cannot be lent to another
-/// of the same `N` (the 3-D gantry writes a point's `in_world`, which the
-/// lab gantry needs to be zero).
-pub struct PassBodies<M, S: Real, const N: usize> {
-    bodies: Bodies<Fused<S, N>>,
-    model: PhantomData<M>,
-}
-
-impl<M: CraneModel<N>, S: Real, const N: usize> PassBodies<M, S, N> {
-    pub fn new() -> Self {
-        PassBodies {
-            bodies: Bodies::zeros(),
-            model: PhantomData,
-        }
-    }
-}
-
-impl<M: CraneModel<N>, S: Real, const N: usize> Default for PassBodies<M, S, N> {
-    fn default() -> Self {
-        Self::new()
-    }
-}
 
 impl<const N: usize> GroundSwayJets<N> {
     /// From the sway evaluated on the fused pass: value, Jacobian (its
@@ -312,19 +276,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         qd: &SVector<S, N>,
         vessel: &[[S; 6]; 3],
     ) -> InertialTerms<S, N> {
-        self.inertial_terms_in(&mut PassBodies::new(), q, qd, vessel)
-    }
-
-    /// [`Self::inertial_terms`] on lent bodies ([`PassBodies`]).
-    pub fn inertial_terms_in<S: Real>(
-        &self,
-        bodies: &mut PassBodies<M, S, N>,
-        q: &SVector<S, N>,
-        qd: &SVector<S, N>,
-        vessel: &[[S; 6]; 3],
-    ) -> InertialTerms<S, N> {
-        self.evaluate_pass::<S, false>(&mut bodies.bodies, q, qd, vessel)
-            .0
+        self.evaluate_pass::<S, false>(q, qd, vessel).0
     }
 
     /// [`Self::inertial_terms`] and the ground-frame sway with its rate
@@ -338,7 +290,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         qd: &SVector<f64, N>,
         vessel: &[[f64; 6]; 3],
     ) -> (InertialTerms<f64, N>, GroundSwayJets<N>) {
-        let (terms, sway) = self.evaluate_pass::<f64, true>(&mut Bodies::zeros(), q, qd, vessel);
+        let (terms, sway) = self.evaluate_pass::<f64, true>(q, qd, vessel);
         (
             terms,
             GroundSwayJets::from_path(&sway.expect("asked for the sway"), |x| x),
@@ -348,11 +300,9 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     /// The forward-mode pass of the module doc at one state, and what is
     /// made of it: the inertial terms, and with `SWAY` the ground-frame sway
     /// on the same numbers. One function, so that the pass's bodies (a few
-    /// kB of jets) stay where they were built. `bodies` are zeros or a
-    /// pass's of this model before ([`PassBodies`]).
+    /// kB of jets) stay where they were built.
     fn evaluate_pass<S: Real, const SWAY: bool>(
         &self,
-        bodies: &mut Bodies<Fused<S, N>>,
         q: &SVector<S, N>,
         qd: &SVector<S, N>,
         vessel: &[[S; 6]; 3],
@@ -374,7 +324,8 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         // (q + s q̇).
         let q_f: SVector<Fused<S, N>, N> =
             SVector::from_fn(|i, _| Fused::coordinate(i, q[i], qd[i]));
-        self.model.kinematics(&q_f, bodies);
+        let mut bodies = Bodies::<Fused<S, N>>::zeros();
+        self.model.kinematics(&q_f, &mut bodies);
         let path3 = |v: &Vector3<Fused<S, N>>| v.map(|x| x.path());
 
         let mut mass_matrix = SMatrix::<S, N, N>::from_element(zero);
@@ -483,7 +434,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         }
         let sway = SWAY.then(|| {
             let rot_f: Matrix3<Fused<S, N>> = placement.r_wv_rot.map(Fused::along);
-            sway_from_bodies::<_, M, N>(bodies, &rot_f)
+            sway_from_bodies::<_, M, N>(&bodies, &rot_f)
         });
         (
             InertialTerms {
@@ -583,20 +534,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         ext: &External<S, N>,
         include_coulomb: bool,
     ) -> Option<SVector<S, N>> {
-        self.acceleration_generic_in(&mut PassBodies::new(), q, qd, u, ext, include_coulomb)
-    }
-
-    /// [`Self::acceleration_generic`] on lent bodies ([`PassBodies`]).
-    pub fn acceleration_generic_in<S: Real>(
-        &self,
-        bodies: &mut PassBodies<M, S, N>,
-        q: &SVector<S, N>,
-        qd: &SVector<S, N>,
-        u: &[S],
-        ext: &External<S, N>,
-        include_coulomb: bool,
-    ) -> Option<SVector<S, N>> {
-        let terms = self.inertial_terms_in(bodies, q, qd, &ext.vessel);
+        let terms = self.inertial_terms(q, qd, &ext.vessel);
         self.acceleration_from_terms(&terms, q, qd, u, ext, include_coulomb)
     }
 

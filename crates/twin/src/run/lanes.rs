@@ -33,7 +33,7 @@ use cranetwin_dynamics::integrate::State;
 use cranetwin_dynamics::lanes::{gather, lane, Lanes};
 use cranetwin_dynamics::model::*;
 use cranetwin_dynamics::plant::lanes::{vessel_lanes, TermsAndSwayLanes};
-use cranetwin_dynamics::plant::{vessel_arrays, External, InertialTerms, PassBodies};
+use cranetwin_dynamics::plant::{vessel_arrays, External, InertialTerms};
 use cranetwin_dynamics::spec::AnyPlant;
 use cranetwin_dynamics::{CraneModel, Environment, Plant};
 use nalgebra::SVector;
@@ -120,16 +120,9 @@ where
     let begun = runs.each_mut().map(|r| r.begin());
     // Payload changes happen in `begin`: the plants are compared after.
     let one_plant = runs.iter().all(|r| r.plant == runs[0].plant);
-    // The bodies of the step's passes over lanes (the controllers' and the
-    // four stages'), zeroed once for the five.
-    let mut bodies = PassBodies::<M, L, N>::new();
-    // `if`, not `then(..).flatten()`: that moved the kilobytes of the
-    // passes once more (3 % of the service's time went to copies).
-    let given = if one_plant {
-        controller_passes(&runs, &begun, &mut bodies)
-    } else {
-        None
-    };
+    let given = one_plant
+        .then(|| controller_passes(&runs, &begun))
+        .flatten();
     let prepared: [Prepared<N>; LANES] = std::array::from_fn(|k| match &begun[k] {
         Err(ended) => Prepared::Ended(*ended),
         Ok(b) => runs[k].finish(
@@ -146,16 +139,15 @@ where
         Prepared::Ended(_) => None,
     });
     let all_integrate = one_plant && pending.iter().all(Option::is_some);
-    let done = if all_integrate {
-        integrate_lanes(
-            &runs,
-            pending.map(|p| p.expect("all integrate")),
-            given.as_ref().map(|g| &g.in_lanes),
-            &mut bodies,
-        )
-    } else {
-        None
-    };
+    let done = all_integrate
+        .then(|| {
+            integrate_lanes(
+                &runs,
+                pending.map(|p| p.expect("all integrate")),
+                given.as_ref().map(|g| &g.in_lanes),
+            )
+        })
+        .flatten();
     if let Some(done) = done {
         for (run, (state, carried)) in runs.iter_mut().zip(done) {
             run.state = state;
@@ -192,7 +184,6 @@ where
 fn controller_passes<M: CraneModel<N>, const N: usize>(
     runs: &[&mut Stepper<M, N>; LANES],
     begun: &[Result<Begun<N>, StepStatus>; LANES],
-    bodies: &mut PassBodies<M, L, N>,
 ) -> Option<TermsAndSwayLanes<N, LANES>>
 where
     Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,
@@ -216,7 +207,7 @@ where
     Some(
         runs[0]
             .plant
-            .inertial_terms_and_ground_sway_lanes_in(bodies, &q, &qd, &vessel),
+            .inertial_terms_and_ground_sway_lanes(&q, &qd, &vessel),
     )
 }
 
@@ -232,7 +223,6 @@ fn integrate_lanes<M: CraneModel<N>, const N: usize>(
     runs: &[&mut Stepper<M, N>; LANES],
     pending: [&Pending<N>; LANES],
     controllers_in_lanes: Option<&InertialTerms<L, N>>,
-    bodies: &mut PassBodies<M, L, N>,
 ) -> Option<[(State<N>, (f64, Environment<N>)); LANES]>
 where
     Plant<M, N>: TryFrom<AnyPlant, Error = AnyPlant>,
@@ -263,11 +253,11 @@ where
     let t: [f64; LANES] = std::array::from_fn(|k| pending[k].t);
 
     // One stage at the lanes' times `ts` and states, in `envs`.
-    let mut stage = |ts: [f64; LANES],
-                     q: &SVector<L, N>,
-                     qd: &SVector<L, N>,
-                     envs: &[Environment<N>; LANES],
-                     terms: Option<InertialTerms<L, N>>|
+    let stage = |ts: [f64; LANES],
+                 q: &SVector<L, N>,
+                 qd: &SVector<L, N>,
+                 envs: &[Environment<N>; LANES],
+                 terms: Option<InertialTerms<L, N>>|
      -> Option<SVector<L, N>> {
         let plant = &runs[0].plant;
         let wind = envs[0].wind_velocity_m_s;
@@ -297,7 +287,7 @@ where
         };
         let qdd = match terms {
             Some(terms) => plant.acceleration_from_terms(&terms, q, qd, u, &ext, true),
-            None => plant.acceleration_generic_in(bodies, q, qd, u, &ext, true),
+            None => plant.acceleration_generic(q, qd, u, &ext, true),
         }?;
         qdd.iter()
             .all(|a| a.0.iter().all(|x| x.is_finite()))

@@ -472,11 +472,51 @@ fn visit(
     }
 }
 
+/// The instant the clocks of all paced runs are aligned to
+/// ([`aligned_start`]).
+static PACE_EPOCH: std::sync::OnceLock<Instant> = std::sync::OnceLock::new();
+
+/// `start` moved later onto the grid `PACE_EPOCH + n h`, by less than `h`.
+/// Runs of one step `h` then reach each of their steps at the same
+/// instants, so that the four runs of a group are due for the same number
+/// of steps at every visit and take them all over lanes
+/// ([`advance_group`]). Runs paced from any instant were due for
+/// different numbers of steps about one visit in two, and took 6-8 % of
+/// their steps alone (BENCHMARKS.md, session 20).
+fn aligned_start(start: Instant, h: f64) -> Instant {
+    aligned_to(*PACE_EPOCH.get_or_init(Instant::now), start, h)
+}
+
+/// [`aligned_start`] on the grid `epoch + n h`, `n` of either sign.
+fn aligned_to(epoch: Instant, start: Instant, h: f64) -> Instant {
+    if !(h.is_finite() && h > 0.0) {
+        return start;
+    }
+    let since_s = if start >= epoch {
+        start.duration_since(epoch).as_secs_f64()
+    } else {
+        -epoch.duration_since(start).as_secs_f64()
+    };
+    let n = (since_s / h).ceil();
+    let offset = Duration::from_secs_f64(n.abs() * h);
+    let aligned = if n >= 0.0 {
+        epoch + offset
+    } else {
+        epoch - offset
+    };
+    // The nanoseconds of `n h` may round to a hair before `start`.
+    aligned.max(start)
+}
+
 /// Takes a new run in after the last run of its plant (model and
 /// parameters), step and pace, so that such runs sit side by side and
 /// four consecutive runs form a group ([`groupable`]) in a mixed fleet
-/// too. A run of a new kind goes last.
-fn add_job(jobs: &mut Vec<Job>, job: Job) {
+/// too. A run of a new kind goes last. A paced run's clock is aligned to
+/// its step ([`aligned_start`]).
+fn add_job(jobs: &mut Vec<Job>, mut job: Job) {
+    if job.run.pace == Pace::Realtime {
+        job.start = aligned_start(job.start, job.stepper.step_s());
+    }
     let same = |j: &Job| {
         j.run.pace == job.run.pace
             && j.stepper.step_s() == job.stepper.step_s()
@@ -952,4 +992,61 @@ fn finish(mut job: Job, status: StoredStatus, fault: Option<String>, sinks: &Sin
         final_q,
         simulated_s,
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Signed seconds from `b` to `a`.
+    fn secs(a: Instant, b: Instant) -> f64 {
+        if a >= b {
+            a.duration_since(b).as_secs_f64()
+        } else {
+            -b.duration_since(a).as_secs_f64()
+        }
+    }
+
+    /// Distance of `x` to the nearest integer.
+    fn off_integer(x: f64) -> f64 {
+        (x - x.round()).abs()
+    }
+
+    /// Paced runs started at any instants reach their steps at the same
+    /// instants once aligned (their starts a whole number of steps apart),
+    /// each later by less than a step, the epoch before or after them.
+    #[test]
+    fn aligned_starts_are_whole_steps_apart_and_less_than_a_step_later() {
+        let base = Instant::now() + Duration::from_secs(1);
+        let at = |s: f64| {
+            if s >= 0.0 {
+                base + Duration::from_secs_f64(s)
+            } else {
+                base - Duration::from_secs_f64(-s)
+            }
+        };
+        for h in [1e-3, 2e-3, 0.0137] {
+            let starts = [0.0, 0.13e-3, 0.5e-3, 0.999e-3, 7.25e-3, -2.6e-3, 0.731].map(at);
+            for epoch in [at(-0.4e-3), at(0.3e-3), at(5.0)] {
+                let aligned = starts.map(|s| aligned_to(epoch, s, h));
+                for (s, a) in starts.iter().zip(&aligned) {
+                    let later = secs(*a, *s);
+                    assert!((0.0..h).contains(&later), "h {h}: {later} s later");
+                    assert!(
+                        off_integer(secs(*a, epoch) / h) < 1e-6,
+                        "h {h}: off the grid"
+                    );
+                }
+                for a in &aligned {
+                    assert!(off_integer(secs(*a, aligned[0]) / h) < 1e-6);
+                }
+                // Not so before the alignment (the check can fail).
+                assert!(starts
+                    .iter()
+                    .any(|s| off_integer(secs(*s, starts[0]) / h) > 1e-3));
+            }
+        }
+        assert_eq!(aligned_to(base, at(0.1), 0.0), at(0.1));
+        assert_eq!(aligned_to(base, at(0.1), f64::NAN), at(0.1));
+    }
 }

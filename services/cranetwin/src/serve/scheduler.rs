@@ -206,6 +206,7 @@ impl Job {
     /// Paces the run from `at` instead of from now: a transfer's time 0 is
     /// when it was planned (its feed's epoch), not when its start was
     /// committed a few milliseconds later; its first batch catches up.
+    /// The worker then moves it onto its step's grid ([`aligned_start`]).
     pub fn paced_from(mut self, at: Instant) -> Self {
         self.start = at;
         self

@@ -501,12 +501,12 @@ fn aligned_to(epoch: Instant, start: Instant, h: f64) -> Instant {
     let n = (since_s / h).ceil();
     let offset = Duration::from_secs_f64(n.abs() * h);
     let aligned = if n >= 0.0 {
-        epoch + offset
+        epoch.checked_add(offset)
     } else {
-        epoch - offset
+        epoch.checked_sub(offset)
     };
     // The nanoseconds of `n h` may round to a hair before `start`.
-    aligned.max(start)
+    aligned.map_or(start, |a| a.max(start))
 }
 
 /// Takes a new run in after the last run of its plant (model and

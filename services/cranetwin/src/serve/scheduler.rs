@@ -493,12 +493,7 @@ fn aligned_to(epoch: Instant, start: Instant, h: f64) -> Instant {
     if !(h.is_finite() && h > 0.0) {
         return start;
     }
-    let since_s = if start >= epoch {
-        start.duration_since(epoch).as_secs_f64()
-    } else {
-        -epoch.duration_since(start).as_secs_f64()
-    };
-    let n = (since_s / h).ceil();
+    let n = (signed_secs(start, epoch) / h).ceil();
     let offset = Duration::from_secs_f64(n.abs() * h);
     let aligned = if n >= 0.0 {
         epoch.checked_add(offset)
@@ -507,6 +502,15 @@ fn aligned_to(epoch: Instant, start: Instant, h: f64) -> Instant {
     };
     // The nanoseconds of `n h` may round to a hair before `start`.
     aligned.map_or(start, |a| a.max(start))
+}
+
+/// Seconds from `b` to `a`, negative when `a` is earlier.
+fn signed_secs(a: Instant, b: Instant) -> f64 {
+    if a >= b {
+        a.duration_since(b).as_secs_f64()
+    } else {
+        -b.duration_since(a).as_secs_f64()
+    }
 }
 
 /// Takes a new run in after the last run of its plant (model and
@@ -999,15 +1003,6 @@ fn finish(mut job: Job, status: StoredStatus, fault: Option<String>, sinks: &Sin
 mod tests {
     use super::*;
 
-    /// Signed seconds from `b` to `a`.
-    fn secs(a: Instant, b: Instant) -> f64 {
-        if a >= b {
-            a.duration_since(b).as_secs_f64()
-        } else {
-            -b.duration_since(a).as_secs_f64()
-        }
-    }
-
     /// Distance of `x` to the nearest integer.
     fn off_integer(x: f64) -> f64 {
         (x - x.round()).abs()
@@ -1031,20 +1026,20 @@ mod tests {
             for epoch in [at(-0.4e-3), at(0.3e-3), at(5.0)] {
                 let aligned = starts.map(|s| aligned_to(epoch, s, h));
                 for (s, a) in starts.iter().zip(&aligned) {
-                    let later = secs(*a, *s);
+                    let later = signed_secs(*a, *s);
                     assert!((0.0..h).contains(&later), "h {h}: {later} s later");
                     assert!(
-                        off_integer(secs(*a, epoch) / h) < 1e-6,
+                        off_integer(signed_secs(*a, epoch) / h) < 1e-6,
                         "h {h}: off the grid"
                     );
                 }
                 for a in &aligned {
-                    assert!(off_integer(secs(*a, aligned[0]) / h) < 1e-6);
+                    assert!(off_integer(signed_secs(*a, aligned[0]) / h) < 1e-6);
                 }
                 // Not so before the alignment (the check can fail).
                 assert!(starts
                     .iter()
-                    .any(|s| off_integer(secs(*s, starts[0]) / h) > 1e-3));
+                    .any(|s| off_integer(signed_secs(*s, starts[0]) / h) > 1e-3));
             }
         }
         assert_eq!(aligned_to(base, at(0.1), 0.0), at(0.1));

@@ -782,7 +782,11 @@ fn tss1_feed_over_zenoh_matches_the_equivalent_synthetic_sea() {
     );
     // The default, an order-3 fit over 0.5 s, within half of it (measured
     // 0.13-0.21 with a fit over 25 samples; BENCHMARKS.md, "Live feeds
-    // with a playout delay").
+    // with a playout delay"). A prompt run steps up to a step after its
+    // time (its clock on its step's grid) and so is sometimes between two
+    // samples: while the track took Hermite segments there, this was
+    // 0.20-0.53 and Savitzky-Golay 15 up to 1.02 (CI, 2026-12-24); with
+    // the samples' local models blended, 0.13-0.17 and 0.26-0.32.
     assert!(
         worst_live[1].1 <= 0.5,
         "the live TSS1 run on the default estimator leaves half the bound: {worst_live:?}"

@@ -12,18 +12,20 @@
 //! acceleration; how long that may last is the caller's choice (a feed
 //! timeout), see [`VesselTrack::newest_t`].
 //!
-//! A run behind its feed (a playout delay) spends its time between samples,
-//! often of an estimator that fits each one's pose, rate and acceleration
-//! from quantised values: neighbouring fits disagree by a fraction of the
-//! quantum, and a Hermite segment that meets both ends exactly turns that
-//! into accelerations many times the sea's (a 1 cm heave quantum at 50 Hz,
-//! Savitzky-Golay over 15 samples: 16 m/s² rms against 0.33 m/s² of sea,
-//! `bench/quantised_heave_between_samples.py`).
-//! Such a track ([`Between::LocalModels`]) instead blends the two samples'
+//! A live feed's samples are often an estimator's, which fits each one's
+//! pose, rate and acceleration from quantised values: neighbouring fits
+//! disagree by a fraction of the quantum, and a Hermite segment that meets
+//! both ends exactly turns that into accelerations many times the sea's (a
+//! 1 cm heave quantum at 50 Hz, Savitzky-Golay over 15 samples: 16 m/s² rms
+//! against 0.33 m/s² of sea, `bench/quantised_heave_between_samples.py`).
+//! A live track ([`Between::LocalModels`]) instead blends the two samples'
 //! own local models, `(p + v τ + a τ²/2, v + a τ, a)` from each end,
 //! linearly across the segment: pose, rate and acceleration are each
-//! continuous, and the acceleration between two samples stays between
-//! theirs.
+//! continuous, the acceleration between two samples stays between theirs,
+//! and at the newest sample the blend is that sample's model, which is the
+//! extrapolation past it. A run behind its feed (a playout delay) spends
+//! its time between samples; a prompt one does too whenever a sample ahead
+//! of its time has arrived (a run stepped a little after its time).
 //!
 //! Only heave, roll, pitch and yaw are measured (what an MRU reports);
 //! surge and sway stay zero.

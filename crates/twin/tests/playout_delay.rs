@@ -200,3 +200,103 @@ fn a_delay_that_is_not_below_the_timeout_is_refused() {
         }
     }
 }
+
+/// The sensor's samples as an MRU without rates sends them and the service
+/// conditions them: heave quantised to 1 cm and the angles to 0.01° (TSS1),
+/// then each replaced by the fitted local model of the default estimator
+/// (Savitzky-Golay, order 3, over the last 0.5 s): pose, rate and
+/// acceleration, which neighbouring fits give a little apart.
+fn quantised_and_fitted(count: usize) -> Vec<(f64, TrackSample)> {
+    use cranetwin_mru::differentiator::{Differentiator, SavitzkyGolay, SavitzkyGolayConfig};
+    let quanta = [
+        0.01,
+        0.01f64.to_radians(),
+        0.01f64.to_radians(),
+        0.01f64.to_radians(),
+    ];
+    let mut fits: Vec<SavitzkyGolay> = (0..4)
+        .map(|_| SavitzkyGolay::new(SavitzkyGolayConfig::over_span(0.5, 3)).unwrap())
+        .collect();
+    (0..count)
+        .map(|i| {
+            let (arrival, mut sample) = sensor(i);
+            let (mut rate, mut acceleration) = ([0.0; 4], [0.0; 4]);
+            for d in 0..4 {
+                let raw = (sample.pose[d] / quanta[d]).round() * quanta[d];
+                let e = fits[d].update(sample.t, raw).unwrap();
+                (sample.pose[d], rate[d], acceleration[d]) = (e.value, e.rate, e.acceleration);
+            }
+            sample.rate = Some(rate);
+            sample.acceleration = Some(acceleration);
+            (arrival, sample)
+        })
+        .collect()
+}
+
+/// A prompt run (no playout delay) is between its two newest samples
+/// whenever one has arrived that is ahead of the run's time: a run a few
+/// milliseconds behind the wall clock (a worker that visits it late, a
+/// clock aligned to its step's grid) with a feed that is quick. There the
+/// track must not move the vessel by a path through the samples that the
+/// sea does not have: through fitted samples, a Hermite segment that
+/// meets both ends exactly turns their small disagreement into
+/// accelerations many times the sea's (module doc of `track.rs`), which
+/// the controller answers. A live track blends the two samples' local
+/// models, which joins the extrapolation past the newest sample without a
+/// jump: the run between samples follows the sea as closely as the one
+/// past them.
+#[test]
+fn a_prompt_run_between_fitted_samples_follows_the_sea_as_past_them() {
+    let s = scenario();
+    let layout = stepper(&s, None).unwrap().layout().clone();
+    let offsets = layout.offsets();
+    let columns = offsets.q..offsets.sway;
+    let names = layout.columns[columns.clone()].to_vec();
+    let samples = quantised_and_fitted(200);
+    let sea = synthetic_rows(&synthetic(0.0));
+    // A sample that arrives by `t + lead_s` is pushed before the step at
+    // `t` (samples arrive 10-40 ms late).
+    let prompt = |lead_s: f64| {
+        let mut next = 0;
+        let samples = samples.clone();
+        let (rows, feed) = run(&s, Some(LiveFeed::live(3.0, 0.5)), move |t| {
+            let mut due = Vec::new();
+            while samples[next].0 <= t + lead_s {
+                due.push(samples[next].1);
+                next += 1;
+            }
+            due
+        });
+        (
+            worst(&rows, &sea, columns.clone()),
+            feed.expect("feed metrics"),
+        )
+    };
+    let (past, past_feed) = prompt(0.0);
+    let (between, between_feed) = prompt(0.035);
+    eprintln!(
+        "largest differences to the sea of {names:?}: past the newest sample {past:?}, \
+         between samples {between:?}; feed: {past_feed:?}, {between_feed:?}"
+    );
+    // Samples 10-40 ms late: the first run is past the newest at every
+    // step, the second (35 ms ahead of it) between two in about a quarter
+    // of its steps (measured 0.78 of them past the newest).
+    assert!(past_feed.extrapolated_fraction > 0.99, "{past_feed:?}");
+    assert!(
+        (0.5..0.9).contains(&between_feed.extrapolated_fraction),
+        "{between_feed:?}"
+    );
+    // Measured, between samples over past them: 0.3-1.5 (the most,
+    // u_force_delta, 1.52; the sway angle delta is held to 1-2 µrad
+    // either way). Hermite segments through the same samples, which the
+    // live track took until 2026-12-24: l 66 ×, l_dot 35 ×, u_force_y
+    // 7.5 ×, u_force_l 14 ×, u_force_delta 3.6 ×.
+    for (j, name) in names.iter().enumerate() {
+        assert!(
+            between[j] <= 2.0 * past[j],
+            "{name}: {:.3e} between samples, {:.3e} past the newest",
+            between[j],
+            past[j]
+        );
+    }
+}

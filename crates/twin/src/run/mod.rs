@@ -239,10 +239,14 @@ pub struct FeedInput {
 
 impl LiveFeed {
     /// A live feed over an empty track that keeps `keep_s` seconds of
-    /// samples.
+    /// samples. Between two samples it blends their local models
+    /// ([`Between::LocalModels`]), prompt or delayed: a live feed's
+    /// derivatives are often estimates, and a prompt run is between its
+    /// two newest samples whenever it steps a little after its time and a
+    /// sample ahead of it has arrived.
     pub fn live(keep_s: f64, timeout_s: f64) -> Self {
         Self {
-            track: VesselTrack::live(keep_s),
+            track: VesselTrack::live(keep_s).between(Between::LocalModels),
             timeout_s,
             playout_delay_s: 0.0,
             scheduled: Default::default(),
@@ -266,19 +270,10 @@ impl LiveFeed {
     }
 
     /// The same feed with the run `playout_delay_s` behind it (the
-    /// caller maps sample times so that they are). A delayed run moves
-    /// the vessel between samples by their local models
-    /// ([`Between::LocalModels`]): it spends its time between samples,
-    /// whose derivatives are often estimates.
+    /// caller maps sample times so that they are).
     pub fn delayed(self, playout_delay_s: f64) -> Self {
-        let between = if playout_delay_s > 0.0 {
-            Between::LocalModels
-        } else {
-            Between::Hermite
-        };
         Self {
             playout_delay_s,
-            track: self.track.between(between),
             ..self
         }
     }

@@ -1914,9 +1914,11 @@ fn paced_twins_stepped_in_lanes_store_what_they_store_alone() {
 }
 
 /// A mixed fleet on one worker, its twins started in turn: a gantry, a
-/// boom, a boom with twice the payload, a gantry, …. The worker keeps the
-/// runs of one plant (model and parameters) side by side, so that they
-/// form groups and step in lanes; a group of two plants would not.
+/// boom, a boom whose hoist has viscous friction, a gantry, …, each boom
+/// of the first kind with its own payload. The worker keeps the runs of
+/// one plant (model and parameters, the payload mass aside) side by side,
+/// so that they form groups and step in lanes; a group of two plants
+/// would not.
 #[test]
 fn a_mixed_fleet_is_grouped_by_plant() {
     let (_dir, svc) = start_configured("lanes-mixed", "workers = 1\n");
@@ -1925,14 +1927,20 @@ fn a_mixed_fleet_is_grouped_by_plant() {
     )
     .unwrap();
     let gantry = gantry_twin(json!({"kind": "still"}));
-    let mut heavy = twin_from_scenario(&boom);
-    heavy["model"]["params"] = json!({"payload_mass_kg": 20.0e3});
+    let loaded = |k: usize| {
+        let mut doc = twin_from_scenario(&boom);
+        doc["model"]["params"] = json!({"payload_mass_kg": 10.0e3 + 1.0e3 * k as f64});
+        doc
+    };
+    let mut frictional = twin_from_scenario(&boom);
+    frictional["model"]["friction"] =
+        json!({"viscous": [0.0, 0.0, 10.0, 0.0, 0.0], "coulomb": [0.0, 0.0, 0.0, 0.0, 0.0]});
     let mut runs = Vec::new();
     for k in 0..12 {
         let (doc, target) = match k % 3 {
             0 => (gantry.clone(), json!({"y": 1.0})),
-            1 => (twin_from_scenario(&boom), json!({"alpha": 0.1})),
-            _ => (heavy.clone(), json!({"alpha": 0.1})),
+            1 => (loaded(k), json!({"alpha": 0.1})),
+            _ => (frictional.clone(), json!({"alpha": 0.1})),
         };
         let twin = create_twin(&svc, &doc);
         runs.push(start_transfer(

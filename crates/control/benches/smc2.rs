@@ -109,6 +109,7 @@ fn main() {
     let mut u = [0.0; 3];
     // Four twins' samples through one pass over lanes, as the service's
     // workers take them (cranetwin_twin::step_lanes).
+    let group = Plant::lanes([&model; 4]).expect("one plant");
     let in_lanes = |laws: &mut [SecondOrderSlidingMode<BoomCrane3dParams, 5>; 4],
                     four: &[Measurement<5>],
                     u: &mut [[f64; 3]; 4]| {
@@ -122,7 +123,7 @@ fn main() {
         let vessel = vessel_lanes(&vessels).expect("the sea moves every angle");
         let q = gather(std::array::from_fn(|k| &four[k].q));
         let qd = gather(std::array::from_fn(|k| &four[k].qd));
-        let passes = model.inertial_terms_and_ground_sway_lanes(&q, &qd, &vessel);
+        let passes = group.inertial_terms_and_ground_sway(&q, &qd, &vessel);
         for (k, (terms, sway)) in passes.per_twin.iter().enumerate() {
             laws[k]
                 .control_given(&four[k], &setpoint, &mut u[k], GivenPass { terms, sway })

@@ -8,6 +8,7 @@
 //! cargo bench -p cranetwin-twin --bench group            # 20 000 steps a run and round
 //! cargo bench -p cranetwin-twin --bench group -- 2000    # fewer (e.g. under callgrind)
 //! cargo bench -p cranetwin-twin --bench group -- 500 63  # 63 groups: a worker's 252 twins
+//! cargo bench -p cranetwin-twin --bench group -- 500 63 4000  # payloads 10 t to 6 t in each group
 //! ```
 //!
 //! With one group the four twins' state and the passes' scratch stay in
@@ -31,6 +32,9 @@ fn main() {
     // The scenario's 60 s are 60 000 steps.
     let steps = numbers.first().copied().unwrap_or(20_000).min(59_000);
     let groups = numbers.get(1).copied().unwrap_or(1).max(1);
+    // Kilograms between the heaviest payload of a group (the model's
+    // 10 t) and its lightest: a fleet's cranes carry different loads.
+    let spread_kg = numbers.get(2).copied().unwrap_or(0) as f64;
     let file = format!(
         "{}/../../bench/service-boom-3d-smc2.json",
         env!("CARGO_MANIFEST_DIR")
@@ -45,6 +49,10 @@ fn main() {
                 let q = &mut v["initial"]["q"];
                 q[0] = (q[0].as_f64().expect("q") + 0.01 * (n % 10.0)).into();
                 q[3] = (q[3].as_f64().expect("q") + 0.004 * (n % 4.0) - 0.006).into();
+                if spread_kg > 0.0 {
+                    let kg = 10.0e3 - spread_kg * k as f64 / (LANES - 1) as f64;
+                    v["model"]["params"] = serde_json::json!({ "payload_mass_kg": kg });
+                }
                 serde_json::from_value(v).expect("a scenario")
             })
         })

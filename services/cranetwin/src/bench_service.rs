@@ -512,12 +512,33 @@ fn twin_and_transfer(scenario: &Value, seconds: f64) -> anyhow::Result<(Value, V
     Ok((twin, transfer))
 }
 
+/// Where twin `i` of `n` sits in a spread from 0 to 1.
+fn spread(i: usize, n: usize) -> f64 {
+    if n > 1 {
+        i as f64 / (n - 1) as f64
+    } else {
+        0.0
+    }
+}
+
+/// The twin document with this payload mass, its other parameters kept.
+fn with_payload(doc: &Value, kg: f64) -> Value {
+    let mut doc = doc.clone();
+    let params = &mut doc["model"]["params"];
+    if !params.is_object() {
+        *params = json!({});
+    }
+    params["payload_mass_kg"] = json!(kg);
+    doc
+}
+
 pub fn capacity(
     scenario_path: &Path,
     counts: &[usize],
     seconds: f64,
     workers: Option<usize>,
     lanes: bool,
+    payloads_kg: Option<(f64, f64)>,
 ) -> anyhow::Result<Vec<CapacityPoint>> {
     let scenario: Value = serde_json::from_str(&scenario_text(scenario_path)?)?;
     let control_period_s = scenario["controller"]["period_s"].as_f64().unwrap_or(1e-3);
@@ -533,8 +554,12 @@ pub fn capacity(
         let svc = start(&dir, workers, lanes)?;
         let agent = agent();
         let mut twins = Vec::with_capacity(n);
-        for _ in 0..n {
-            let t = post(&agent, &format!("{}/api/v1/twins", svc.base), &twin_doc)?;
+        for i in 0..n {
+            let doc = match payloads_kg {
+                None => twin_doc.clone(),
+                Some((from, to)) => with_payload(&twin_doc, from + (to - from) * spread(i, n)),
+            };
+            let t = post(&agent, &format!("{}/api/v1/twins", svc.base), &doc)?;
             twins.push(t["id"].as_str().unwrap_or_default().to_string());
         }
         let pid = svc.child.id();
@@ -791,6 +816,28 @@ pub fn trajectory_fetch(seconds: f64, repeats: usize) -> anyhow::Result<FetchRep
 #[cfg(test)]
 mod tests {
     use cranetwin_twin::{run_scenario, Scenario};
+    use serde_json::json;
+
+    /// `--payload-range-kg`: the first twin carries FROM, the last TO, the
+    /// others evenly between; the model's other parameters stay.
+    #[test]
+    fn payloads_spread_from_the_first_twin_to_the_last() {
+        assert_eq!(super::spread(0, 1), 0.0);
+        let kg: Vec<f64> = (0..5)
+            .map(|i| 8.0e3 + 4.0e3 * super::spread(i, 5))
+            .collect();
+        assert_eq!(kg, [8.0e3, 9.0e3, 10.0e3, 11.0e3, 12.0e3]);
+        let bare = json!({"model": {"kind": "boom_3d"}, "name": "t"});
+        assert_eq!(
+            super::with_payload(&bare, 9.0e3),
+            json!({"model": {"kind": "boom_3d", "params": {"payload_mass_kg": 9.0e3}}, "name": "t"})
+        );
+        let given = json!({"model": {"kind": "boom_3d", "params": {"boom_length_m": 22.0}}});
+        assert_eq!(
+            super::with_payload(&given, 9.0e3)["model"]["params"],
+            json!({"boom_length_m": 22.0, "payload_mass_kg": 9.0e3})
+        );
+    }
 
     /// The capacity bench's scenarios (`bench/service-*.json`, any of them a
     /// `--scenario`) parse and run: their first second, without a fault.

@@ -144,6 +144,11 @@ pub enum BenchCommand {
         /// Start the service with `--no-lanes`: every twin stepped alone.
         #[arg(long)]
         no_lanes: bool,
+        /// Payload masses FROM,TO in kg: twin `i` of N carries FROM +
+        /// (TO − FROM)·i/(N − 1), as a fleet's cranes of one type carry
+        /// different loads [default: every twin the scenario's payload].
+        #[arg(long, value_delimiter = ',', value_name = "FROM,TO")]
+        payload_range_kg: Option<Vec<f64>>,
     },
     /// Trajectory fetch over HTTP: a run of SECONDS stored at 20 Hz, then
     /// fetched decimated to 2,000 points, in full as JSON and as CSV.
@@ -279,10 +284,22 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             workers,
             probe_seconds,
             no_lanes,
+            payload_range_kg,
         }) => {
             if !(seconds.is_finite() && seconds >= 2.0) {
                 anyhow::bail!("--seconds must be at least 2, got {seconds}");
             }
+            let payloads_kg = match payload_range_kg.as_deref() {
+                None => None,
+                Some(&[from, to])
+                    if from.is_finite() && from > 0.0 && to.is_finite() && to >= from =>
+                {
+                    Some((from, to))
+                }
+                Some(v) => anyhow::bail!(
+                    "--payload-range-kg must be two finite masses > 0, FROM ≤ TO, got {v:?}"
+                ),
+            };
             if !(probe_seconds.is_finite() && probe_seconds > 0.0) {
                 anyhow::bail!("--probe-seconds must be positive, got {probe_seconds}");
             }
@@ -310,8 +327,14 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 ProbeMode::FlatInLanes,
             )?;
             eprintln!("{}", serde_json::to_string(&in_lanes)?);
-            let points =
-                crate::bench_service::capacity(&scenario, &twins, seconds, workers, !no_lanes)?;
+            let points = crate::bench_service::capacity(
+                &scenario,
+                &twins,
+                seconds,
+                workers,
+                !no_lanes,
+                payloads_kg,
+            )?;
             // The largest count that kept real time (by each criterion),
             // among those tried.
             let largest = |ok: fn(&crate::bench_service::CapacityPoint) -> bool| {
@@ -326,6 +349,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 "largest_twins_keeping_real_time": largest(|p| p.keeps_real_time),
                 "largest_twins_strict": largest(|p| p.strict_keeps_real_time),
                 "largest_twins_fresh": largest(|p| p.fresh_keeps_real_time),
+                "payload_range_kg": payloads_kg.map(|(a, b)| [a, b]),
                 "counts": points,
             });
             writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;

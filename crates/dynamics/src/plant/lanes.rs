@@ -11,9 +11,9 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::{GroundSwayJets, InertialTerms, Plant};
+use super::{External, GroundSwayJets, InertialTerms, Plant};
 use crate::lanes::Lanes;
-use crate::model::CraneModel;
+use crate::model::{CraneModel, MAX_POINTS};
 
 /// The vessel arrays of `W` twins ([`super::vessel_arrays`]) as one set
 /// over lanes, or `None` if a vessel angle is at rest (value, rate and
@@ -60,7 +60,7 @@ impl<const N: usize, const W: usize> InertialTerms<Lanes<W>, N> {
     }
 }
 
-/// [`Plant::inertial_terms_and_ground_sway_lanes`]: the `W` twins' terms
+/// [`PlantLanes::inertial_terms_and_ground_sway`]: the `W` twins' terms
 /// over lanes, as the pass left them (for a caller that goes on in
 /// lanes), and each twin's terms and sway.
 #[derive(Debug, Clone, Copy)]
@@ -69,19 +69,78 @@ pub struct TermsAndSwayLanes<const N: usize, const W: usize> {
     pub per_twin: [(InertialTerms<f64, N>, GroundSwayJets<N>); W],
 }
 
+/// The plants of `W` twins as one plant over lanes: one model, friction
+/// and wind exposure, and the point masses lane by lane. A fleet's cranes
+/// of one type carry different payloads, and a transfer may pick one up or
+/// set it down: plants that differ in their payload mass alone still share
+/// a pass, each lane with its own masses ([`Plant::lanes`]).
+#[derive(Debug, Clone)]
+pub struct PlantLanes<M, const N: usize, const W: usize> {
+    plant: Plant<M, N>,
+    masses: [Lanes<W>; MAX_POINTS],
+}
+
 impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
+    /// `W` plants as one over lanes, or `None` unless they are one plant
+    /// but for the payload mass (the pass evaluates one model, friction
+    /// and wind; [`PlantLanes`]).
+    pub fn lanes<const W: usize>(plants: [&Plant<M, N>; W]) -> Option<PlantLanes<M, N, W>> {
+        let first = plants[0];
+        for p in &plants[1..] {
+            if **p != *first && !first.same_but_payload(p) {
+                return None;
+            }
+        }
+        let per_twin = plants.map(|p| p.model.point_masses());
+        Some(PlantLanes {
+            plant: first.clone(),
+            masses: std::array::from_fn(|i| Lanes(std::array::from_fn(|k| per_twin[k][i]))),
+        })
+    }
+
+    /// Whether `other` is this plant with another payload mass.
+    fn same_but_payload(&self, other: &Self) -> bool {
+        let mut other = other.clone();
+        other
+            .model
+            .set_payload_mass(self.model.payload_mass())
+            .is_ok()
+            && other == *self
+    }
+}
+
+impl<M: CraneModel<N>, const N: usize, const W: usize> PlantLanes<M, N, W> {
+    /// The first twin's plant: the model, friction and wind of all `W`.
+    pub fn plant(&self) -> &Plant<M, N> {
+        &self.plant
+    }
+
+    /// [`Plant::inertial_terms`] of the `W` twins, lane `k` twin `k`'s.
+    pub fn inertial_terms(
+        &self,
+        q: &SVector<Lanes<W>, N>,
+        qd: &SVector<Lanes<W>, N>,
+        vessel: &[[Lanes<W>; 6]; 3],
+    ) -> InertialTerms<Lanes<W>, N> {
+        self.plant
+            .evaluate_pass_with::<Lanes<W>, Lanes<W>, false>(q, qd, vessel, self.masses)
+            .0
+    }
+
     /// [`Plant::inertial_terms_and_ground_sway`] of `W` twins from one
     /// pass over lanes: lane `k` of `q`, `q̇` and `vessel` is twin `k`'s
     /// state, and entry `k` of `per_twin` its terms and sway, the bits of
     /// its own call. `vessel` comes from [`vessel_lanes`], which refuses
     /// lanes the pass would not treat alike.
-    pub fn inertial_terms_and_ground_sway_lanes<const W: usize>(
+    pub fn inertial_terms_and_ground_sway(
         &self,
         q: &SVector<Lanes<W>, N>,
         qd: &SVector<Lanes<W>, N>,
         vessel: &[[Lanes<W>; 6]; 3],
     ) -> TermsAndSwayLanes<N, W> {
-        let (terms, sway) = self.evaluate_pass::<Lanes<W>, true>(q, qd, vessel);
+        let (terms, sway) =
+            self.plant
+                .evaluate_pass_with::<Lanes<W>, Lanes<W>, true>(q, qd, vessel, self.masses);
         let sway = sway.expect("asked for the sway");
         TermsAndSwayLanes {
             in_lanes: terms,
@@ -92,6 +151,34 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
                 )
             }),
         }
+    }
+
+    /// [`Plant::acceleration_generic`] of the `W` twins.
+    pub fn acceleration_generic(
+        &self,
+        q: &SVector<Lanes<W>, N>,
+        qd: &SVector<Lanes<W>, N>,
+        u: &[Lanes<W>],
+        ext: &External<Lanes<W>, N>,
+        include_coulomb: bool,
+    ) -> Option<SVector<Lanes<W>, N>> {
+        let terms = self.inertial_terms(q, qd, &ext.vessel);
+        self.acceleration_from_terms(&terms, q, qd, u, ext, include_coulomb)
+    }
+
+    /// [`Plant::acceleration_from_terms`] of the `W` twins: past `M` and
+    /// `h`, no mass enters.
+    pub fn acceleration_from_terms(
+        &self,
+        terms: &InertialTerms<Lanes<W>, N>,
+        q: &SVector<Lanes<W>, N>,
+        qd: &SVector<Lanes<W>, N>,
+        u: &[Lanes<W>],
+        ext: &External<Lanes<W>, N>,
+        include_coulomb: bool,
+    ) -> Option<SVector<Lanes<W>, N>> {
+        self.plant
+            .acceleration_from_terms(terms, q, qd, u, ext, include_coulomb)
     }
 }
 
@@ -176,6 +263,15 @@ mod tests {
                 ..WindDrag::default()
             };
             let plant = Plant::with_forces(model.clone(), friction, wind).unwrap();
+            // Each lane its own payload: the group's pass takes the masses
+            // lane by lane.
+            let plants: [Plant<M, N>; W] = std::array::from_fn(|k| {
+                let mut p = plant.clone();
+                let kg = plant.model.payload_mass() * (1.0 + 0.25 * k as f64);
+                p.model.set_payload_mass(kg).unwrap();
+                p
+            });
+            let group = Plant::lanes(plants.each_ref()).expect("plants apart in payload only");
             for vessel in vessels {
                 // On a still vessel with no wind, lane 0's payload is at
                 // rest in still air: the drag's zero-speed branch.
@@ -197,16 +293,21 @@ mod tests {
                     .collect();
                 let name = format!("{} {law:?} still={still}", M::KIND);
 
-                let a = plant
+                let a = group
                     .acceleration_generic(&ql, &qdl, &ul, &ext_l, true)
                     .unwrap();
-                let (terms, sway) = plant.evaluate_pass::<Lanes<W>, true>(&ql, &qdl, &ext_l.vessel);
+                let (terms, sway) = plant.evaluate_pass_with::<Lanes<W>, Lanes<W>, true>(
+                    &ql,
+                    &qdl,
+                    &ext_l.vessel,
+                    group.masses,
+                );
                 let sway = sway.unwrap();
                 for k in 0..W {
-                    let want = plant
+                    let want = plants[k]
                         .acceleration_generic(&q[k], &qd[k], &u[k], &ext(k), true)
                         .unwrap();
-                    let (t, s) = plant.evaluate_pass::<f64, true>(&q[k], &qd[k], vessel);
+                    let (t, s) = plants[k].evaluate_pass::<f64, true>(&q[k], &qd[k], vessel);
                     let s = s.unwrap();
                     for i in 0..N {
                         same_bits(&format!("{name} q̈[{i}]"), a[i], k, want[i]);
@@ -282,12 +383,19 @@ mod tests {
             .is_none());
     }
 
-    /// The public lane call, four twins on four different vessels: each
-    /// entry is its twin's own `inertial_terms_and_ground_sway`.
+    /// The public lane call, four twins with four payloads on four
+    /// different vessels: each entry is its twin's own
+    /// `inertial_terms_and_ground_sway`.
     #[test]
     fn the_terms_and_sway_of_four_twins_on_four_vessels_are_each_their_own() {
-        let plant = Plant::new(BoomCrane3dParams::default()).unwrap();
-        let base = plant.model.exercise_initial();
+        let plants: [Plant<BoomCrane3dParams, 5>; W] = std::array::from_fn(|k| {
+            Plant::new(BoomCrane3dParams {
+                payload_mass_kg: 10.0e3 - 1.5e3 * k as f64,
+                ..Default::default()
+            })
+            .unwrap()
+        });
+        let base = plants[0].model.exercise_initial();
         let q: [SVector<f64, 5>; W] =
             std::array::from_fn(|k| base.q + SVector::from_element(0.01 * k as f64));
         let qd: [SVector<f64, 5>; W] =
@@ -301,11 +409,12 @@ mod tests {
             ]
         });
         let vl = vessel_lanes(&vessels).expect("every angle moves in every lane");
-        let got = plant
-            .inertial_terms_and_ground_sway_lanes(&gather(&q), &gather(&qd), &vl)
+        let got = Plant::lanes(plants.each_ref())
+            .expect("plants apart in payload only")
+            .inertial_terms_and_ground_sway(&gather(&q), &gather(&qd), &vl)
             .per_twin;
         for k in 0..W {
-            let (t, s) = plant.inertial_terms_and_ground_sway(&q[k], &qd[k], &vessels[k]);
+            let (t, s) = plants[k].inertial_terms_and_ground_sway(&q[k], &qd[k], &vessels[k]);
             let (gt, gs) = &got[k];
             let bits = |a: &[f64], b: &[f64]| {
                 a.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
@@ -334,6 +443,34 @@ mod tests {
         for (k, (terms, _)) in got.iter().enumerate() {
             assert_eq!(again.lane(k).mass_matrix, terms.mass_matrix);
             assert_eq!(again.lane(k).bias, terms.bias);
+        }
+    }
+
+    /// One pass evaluates one model, friction and wind: plants that differ
+    /// in anything but the payload mass do not share lanes.
+    #[test]
+    fn plants_apart_in_more_than_their_payload_do_not_share_lanes() {
+        let boom = |f: fn(&mut BoomCrane3dParams)| {
+            let mut p = BoomCrane3dParams::default();
+            f(&mut p);
+            Plant::new(p).unwrap()
+        };
+        let base = boom(|_| {});
+        let payload = boom(|p| p.payload_mass_kg = 4.0e3);
+        assert!(Plant::lanes([&base, &base, &base, &base]).is_some());
+        assert!(Plant::lanes([&base, &payload, &base, &payload]).is_some());
+        let longer = boom(|p| p.boom_length_m = 22.0);
+        let both = boom(|p| {
+            p.payload_mass_kg = 4.0e3;
+            p.tower_height_m = 11.0;
+        });
+        let mut rubbing = base.clone();
+        rubbing.friction.viscous[0] = 0.5;
+        let mut exposed = base.clone();
+        exposed.wind.payload_area_m2 = 3.0;
+        for other in [&longer, &both, &rubbing, &exposed] {
+            assert!(Plant::lanes([&base, &base, other, &base]).is_none());
+            assert!(Plant::lanes([other, &base, &base, &base]).is_none());
         }
     }
 

@@ -307,9 +307,28 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         qd: &SVector<S, N>,
         vessel: &[[S; 6]; 3],
     ) -> (InertialTerms<S, N>, Option<[Fused<S, N>; 2]>) {
+        self.evaluate_pass_with::<S, f64, SWAY>(q, qd, vessel, self.model.point_masses())
+    }
+
+    /// [`Self::evaluate_pass`] with the point masses given: one value for
+    /// every lane (`f64`, the model's own), or one per lane (the plants of
+    /// a group of twins that differ only in their payload,
+    /// [`lanes::PlantLanes`]). A product by a mass is the same IEEE
+    /// product either way, so lane `k` of the second is twin `k`'s own
+    /// pass to the bit.
+    fn evaluate_pass_with<S, Mass, const SWAY: bool>(
+        &self,
+        q: &SVector<S, N>,
+        qd: &SVector<S, N>,
+        vessel: &[[S; 6]; 3],
+        masses: [Mass; crate::model::MAX_POINTS],
+    ) -> (InertialTerms<S, N>, Option<[Fused<S, N>; 2]>)
+    where
+        S: Real + std::ops::Mul<Mass, Output = S>,
+        Mass: Copy + std::ops::Mul<f64, Output = Mass>,
+    {
         let zero = S::zero();
         let g = self.model.gravity();
-        let masses = self.model.point_masses();
         let inertias = self.model.rotor_inertias();
 
         // The vessel's placement along (t + s): second-order jets of time.
@@ -354,7 +373,8 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
                     mass_matrix[(i, j)] += ji.dot(&jj) * m;
                 }
             }
-            kinetic += vel.dot(&vel) * (0.5 * m);
+            // `m * 0.5`: IEEE products commute, so this is `0.5 * m`.
+            kinetic += vel.dot(&vel) * (m * 0.5);
             potential += pb[2].re * (m * g);
             if k == M::PAYLOAD {
                 payload_jacobian = jac;

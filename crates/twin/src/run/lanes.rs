@@ -1,5 +1,6 @@
-//! Stepping runs of one plant together, the plant's RK4 stages and the
-//! controllers' nominal pass over SIMD lanes.
+//! Stepping runs of one plant together (one model, friction and wind; the
+//! payload mass may differ), the plant's RK4 stages and the controllers'
+//! nominal pass over SIMD lanes.
 //!
 //! Each run still prepares its own step: its row, its references, its
 //! controller's sample ([`Stepper::begin`], [`Stepper::finish`]). When the
@@ -16,15 +17,17 @@
 //! The lanes are taken only when nothing in the step needs a run to
 //! decide alone. Any of these makes the group step its runs one at a time,
 //! from scratch, with nothing of the lane attempt kept: runs of different
-//! plants (model or parameters: the pass evaluates one plant); a run that
+//! plants (model or parameters other than the payload mass: the pass
+//! evaluates one model, with the masses lane by lane); a run that
 //! does not integrate this step (ended, faulted); runs of different steps;
 //! a stage that a run's own step would refuse (a state outside the model,
 //! a non-finite input or vessel, a singular mass matrix, a non-finite
 //! acceleration or state); lanes with different winds, or with a vessel
 //! angle at rest in some and not in others (the pass skips a still angle's
-//! terms only when it is still in every lane); the controller's `M` and
-//! `h` at hand for some runs and not for others. The one-at-a-time step is
-//! then the run's ordinary step, with its ordinary errors. The
+//! terms only when it is still in every lane). The one-at-a-time step is
+//! then the run's ordinary step, with its ordinary errors. (The first
+//! stage takes the controllers' `M` and `h` when all four have them, and
+//! evaluates them for all four otherwise: the same bits either way.) The
 //! controllers' pass is taken over lanes on the same terms, and only when
 //! all four sample in this step; else each evaluates its own.
 
@@ -32,7 +35,7 @@ use cranetwin_control::controller::GivenPass;
 use cranetwin_dynamics::integrate::State;
 use cranetwin_dynamics::lanes::{gather, lane, Lanes};
 use cranetwin_dynamics::model::*;
-use cranetwin_dynamics::plant::lanes::{vessel_lanes, TermsAndSwayLanes};
+use cranetwin_dynamics::plant::lanes::{vessel_lanes, PlantLanes, TermsAndSwayLanes};
 use cranetwin_dynamics::plant::{vessel_arrays, External, InertialTerms};
 use cranetwin_dynamics::spec::AnyPlant;
 use cranetwin_dynamics::{CraneModel, Environment, Plant};
@@ -119,10 +122,10 @@ where
 {
     let begun = runs.each_mut().map(|r| r.begin());
     // Payload changes happen in `begin`: the plants are compared after.
-    let one_plant = runs.iter().all(|r| r.plant == runs[0].plant);
-    let given = one_plant
-        .then(|| controller_passes(&runs, &begun))
-        .flatten();
+    let plant = Plant::lanes(std::array::from_fn(|k| &runs[k].plant));
+    let given = plant
+        .as_ref()
+        .and_then(|plant| controller_passes(plant, &runs, &begun));
     let prepared: [Prepared<N>; LANES] = std::array::from_fn(|k| match &begun[k] {
         Err(ended) => Prepared::Ended(*ended),
         Ok(b) => runs[k].finish(
@@ -138,16 +141,15 @@ where
         Prepared::Integrate(p) => Some(p),
         Prepared::Ended(_) => None,
     });
-    let all_integrate = one_plant && pending.iter().all(Option::is_some);
-    let done = all_integrate
-        .then(|| {
-            integrate_lanes(
-                &runs,
-                pending.map(|p| p.expect("all integrate")),
-                given.as_ref().map(|g| &g.in_lanes),
-            )
-        })
-        .flatten();
+    let all_integrate = pending.iter().all(Option::is_some);
+    let done = plant.as_ref().filter(|_| all_integrate).and_then(|plant| {
+        integrate_lanes(
+            plant,
+            &runs,
+            pending.map(|p| p.expect("all integrate")),
+            given.as_ref().map(|g| &g.in_lanes),
+        )
+    });
     if let Some(done) = done {
         for (run, (state, carried)) in runs.iter_mut().zip(done) {
             run.state = state;
@@ -175,13 +177,14 @@ where
 }
 
 /// The nominal passes of the four runs' controller samples, over lanes
-/// ([`Plant::inertial_terms_and_ground_sway_lanes`]), when every run's
+/// ([`PlantLanes::inertial_terms_and_ground_sway`]), when every run's
 /// sample takes one ([`Stepper::takes_given_pass`]) and the lanes give
 /// each its own bits: every state inside the model, every vessel finite
 /// and the lanes' vessels alike where the pass branches on them. Else
 /// `None`, and each controller evaluates its own pass, with its own
-/// errors. The runs have one plant (checked by the caller).
+/// errors. `plant` is the runs' plants over lanes.
 fn controller_passes<M: CraneModel<N>, const N: usize>(
+    plant: &PlantLanes<M, N, LANES>,
     runs: &[&mut Stepper<M, N>; LANES],
     begun: &[Result<Begun<N>, StepStatus>; LANES],
 ) -> Option<TermsAndSwayLanes<N, LANES>>
@@ -204,11 +207,7 @@ where
     let m = measured.map(|m| m.expect("every run checked above"));
     let q = gather(m.map(|m| &m.q));
     let qd = gather(m.map(|m| &m.qd));
-    Some(
-        runs[0]
-            .plant
-            .inertial_terms_and_ground_sway_lanes(&q, &qd, &vessel),
-    )
+    Some(plant.inertial_terms_and_ground_sway(&q, &qd, &vessel))
 }
 
 /// The group's RK4 step over lanes, the same operations in the same order
@@ -220,6 +219,7 @@ where
 /// are rather than gathering each controller's copy back into lanes.
 #[allow(clippy::type_complexity)]
 fn integrate_lanes<M: CraneModel<N>, const N: usize>(
+    plant: &PlantLanes<M, N, LANES>,
     runs: &[&mut Stepper<M, N>; LANES],
     pending: [&Pending<N>; LANES],
     controllers_in_lanes: Option<&InertialTerms<L, N>>,
@@ -231,10 +231,12 @@ where
     if runs.iter().any(|r| r.h != h) {
         return None;
     }
+    // The controllers' `M` and `h` serve the first stage when every run
+    // has them; when only some have (a run that picked up a payload no
+    // longer shares its controller's), the first stage evaluates them for
+    // all four, which gives the bits the controllers' passes gave (the
+    // same pass at the same state).
     let first_terms = pending.iter().filter(|p| p.first_from_controller).count();
-    if first_terms != 0 && first_terms != LANES {
-        return None;
-    }
     let inputs = M::ACTUATORS.len();
     if runs.iter().any(|r| !r.u_held.iter().all(|v| v.is_finite())) {
         return None;
@@ -259,7 +261,6 @@ where
                  envs: &[Environment<N>; LANES],
                  terms: Option<InertialTerms<L, N>>|
      -> Option<SVector<L, N>> {
-        let plant = &runs[0].plant;
         let wind = envs[0].wind_velocity_m_s;
         let mut vessels = [[[0.0; 6]; 3]; LANES];
         for k in 0..LANES {
@@ -493,17 +494,17 @@ mod tests {
         );
     }
 
-    /// Twins of one model but not one plant: another payload, another
-    /// friction. The lanes' pass evaluates one plant, so such a group
-    /// steps one run at a time (it ran with the first run's plant before
-    /// this test).
+    /// Twins of one model but another friction: the lanes' pass evaluates
+    /// one model, friction and wind, so such a group steps one run at a
+    /// time (before af2b4cd it ran with the first run's plant).
     #[test]
     fn runs_of_one_model_with_other_parameters_step_one_at_a_time() {
         let scenarios = [
             scenario(BENCH, |_| {}),
-            scenario(BENCH, |v| {
-                v["model"]["params"] = serde_json::json!({ "payload_mass_kg": 9000.0 })
-            }),
+            scenario(
+                BENCH,
+                |v| v["model"]["friction"] = serde_json::json!({ "viscous": [0.0, 0.0, 10.0, 0.0, 0.0], "coulomb": [0.0, 0.0, 0.0, 0.0, 0.0] }),
+            ),
             scenario(BENCH, |_| {}),
             scenario(BENCH, |_| {}),
         ];
@@ -511,6 +512,48 @@ mod tests {
         assert_eq!((in_lanes, controls), (0, 0));
         let alike = std::array::from_fn(|_| scenario(BENCH, |_| {}));
         assert_eq!(grouped_as_alone(alike, [0; LANES], 50).0, 50);
+    }
+
+    /// Twins of one crane with four payloads (a fleet's cranes of one
+    /// type carry different loads): one pass over lanes, each lane with
+    /// its own masses, every row the run's own (`grouped_as_alone`
+    /// compares them to the bit), the controllers' passes in lanes too.
+    #[test]
+    fn runs_of_one_crane_with_other_payloads_step_in_lanes() {
+        let scenarios = std::array::from_fn(|k| {
+            scenario(
+                BENCH,
+                |v| {
+                    v["model"]["params"] =
+                        serde_json::json!({ "payload_mass_kg": 10.0e3 - 1.5e3 * k as f64 })
+                },
+            )
+        });
+        let (in_lanes, controls, _) = grouped_as_alone(scenarios, [0; LANES], 50);
+        assert_eq!((in_lanes, controls), (50, 50));
+    }
+
+    /// Two of four twins pick up a heavier load mid-run: their plants
+    /// change, and the group's plant stages stay in lanes, each with its
+    /// own masses, every row the run's own. Their controllers' nominal
+    /// models keep the old payload, so from the first pick-up the
+    /// controllers sample alone.
+    #[test]
+    fn a_payload_picked_up_mid_run_keeps_the_group_in_lanes() {
+        let scenarios = std::array::from_fn(|k| {
+            scenario(BENCH, |v| {
+                if k % 2 == 1 {
+                    v["payload_changes"] =
+                        serde_json::json!([{ "t_s": 0.02 + 0.005 * k as f64, "mass_kg": 12.0e3 }]);
+                }
+            })
+        });
+        let (in_lanes, controls, _) = grouped_as_alone(scenarios, [0; LANES], 50);
+        assert_eq!(in_lanes, 50);
+        assert!(
+            (15..=30).contains(&controls),
+            "{controls} controls in lanes"
+        );
     }
 
     #[test]

@@ -341,11 +341,12 @@ pub trait TwinStepper: Send {
     fn fail(&mut self, reason: String);
     /// The run as `Any`, for [`step_lanes`] to find runs of one model.
     fn as_any_mut(&mut self) -> &mut dyn std::any::Any;
-    /// Whether `other` steps the same plant, model and parameters, now:
-    /// only such runs step together in lanes ([`step_lanes`]), so an
-    /// owner keeps them side by side.
-    fn same_plant(&self, other: &dyn TwinStepper) -> bool;
-    /// The run as `Any`, for [`TwinStepper::same_plant`].
+    /// Whether `other` steps the same plant, model and parameters, now,
+    /// but for the payload mass: only such runs step together in lanes
+    /// ([`step_lanes`]; `Plant::lanes`), so an owner keeps them side by
+    /// side.
+    fn shares_lanes_with(&self, other: &dyn TwinStepper) -> bool;
+    /// The run as `Any`, for [`TwinStepper::shares_lanes_with`].
     fn as_any(&self) -> &dyn std::any::Any;
 }
 
@@ -900,11 +901,11 @@ where
         self
     }
 
-    fn same_plant(&self, other: &dyn TwinStepper) -> bool {
+    fn shares_lanes_with(&self, other: &dyn TwinStepper) -> bool {
         other
             .as_any()
             .downcast_ref::<Self>()
-            .is_some_and(|o| o.plant == self.plant)
+            .is_some_and(|o| Plant::lanes([&self.plant, &o.plant]).is_some())
     }
 
     fn as_any(&self) -> &dyn std::any::Any {

@@ -514,7 +514,8 @@ fn signed_secs(a: Instant, b: Instant) -> f64 {
 }
 
 /// Takes a new run in after the last run of its plant (model and
-/// parameters), step and pace, so that such runs sit side by side and
+/// parameters, the payload mass aside: `TwinStepper::shares_lanes_with`),
+/// step and pace, so that such runs sit side by side and
 /// four consecutive runs form a group ([`groupable`]) in a mixed fleet
 /// too. A run of a new kind goes last. A paced run's clock is aligned to
 /// its step ([`aligned_start`]).
@@ -525,7 +526,7 @@ fn add_job(jobs: &mut Vec<Job>, mut job: Job) {
     let same = |j: &Job| {
         j.run.pace == job.run.pace
             && j.stepper.step_s() == job.stepper.step_s()
-            && j.stepper.same_plant(job.stepper.as_ref())
+            && j.stepper.shares_lanes_with(job.stepper.as_ref())
     };
     match jobs.iter().rposition(same) {
         Some(last) => jobs.insert(last + 1, job),

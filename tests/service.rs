@@ -1955,12 +1955,19 @@ fn a_mixed_fleet_is_grouped_by_plant() {
     }
     // Published once a second, and when the worker runs out of runs.
     std::thread::sleep(Duration::from_millis(1200));
-    let (lanes, steps) = (
+    let (lanes, controls, steps) = (
         svc.metric("cranetwin_lane_steps_total"),
+        svc.metric("cranetwin_control_lane_steps_total"),
         svc.metric("cranetwin_steps_total"),
     );
-    eprintln!("{lanes} of {steps} steps in lanes");
+    eprintln!("{lanes} of {steps} steps in lanes, {controls} with the controllers' passes");
     assert!(lanes > 0.5 * steps, "{lanes} of {steps} steps in lanes");
+    // The booms' 2-SMCs (two thirds of the twins) sample every step with
+    // their plant as the nominal model; the gantries' laws take no pass.
+    assert!(
+        controls > 0.4 * steps && controls < 0.75 * steps,
+        "{controls} of {steps} steps with the controllers' passes in lanes"
+    );
 }
 
 /// A runtime for the tests' own Zenoh sessions.

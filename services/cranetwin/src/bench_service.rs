@@ -106,6 +106,10 @@ pub struct CapacityPoint {
     /// Of the steps, the share whose plant stages ran over SIMD lanes
     /// (`cranetwin_lane_steps_total`; 0 with `--no-lanes`).
     pub lane_step_fraction: f64,
+    /// Of the steps, the share whose controller took its nominal pass
+    /// over lanes (`cranetwin_control_lane_steps_total`): the 2-SMC of the
+    /// bench samples every step, so about `lane_step_fraction`.
+    pub control_lane_step_fraction: f64,
     pub store_commit_mean_ms: f64,
     /// In the steady window, the workers' busy wall time over their
     /// count and the window (`cranetwin_worker_busy_seconds_total`):
@@ -581,6 +585,7 @@ pub fn capacity(
         let m0 = get_text(&agent, &format!("{}/metrics", svc.base))?;
         let steps0 = metric(&m0, "cranetwin_steps_total");
         let lane_steps0 = metric(&m0, "cranetwin_lane_steps_total");
+        let control_lane_steps0 = metric(&m0, "cranetwin_control_lane_steps_total");
         // The steady window: from 2 s after the last transfer started to
         // 1 s before the first one ends, all twins running.
         let (steady_from, steady_to) = (ramp_s + 2.0, seconds - 1.0);
@@ -643,6 +648,8 @@ pub fn capacity(
         let late = metric(&m, "cranetwin_late_batches_total") as u64;
         let steps = metric(&m, "cranetwin_steps_total") - steps0;
         let lane_steps = metric(&m, "cranetwin_lane_steps_total") - lane_steps0;
+        let control_lane_steps =
+            metric(&m, "cranetwin_control_lane_steps_total") - control_lane_steps0;
         let commits = metric(&m, "cranetwin_store_commit_seconds_count");
         let commit_sum = metric(&m, "cranetwin_store_commit_seconds_sum");
         let mut faulted = 0;
@@ -702,6 +709,11 @@ pub fn capacity(
             rss_mib: rss,
             steps_per_s: steps / wall,
             lane_step_fraction: if steps > 0.0 { lane_steps / steps } else { 0.0 },
+            control_lane_step_fraction: if steps > 0.0 {
+                control_lane_steps / steps
+            } else {
+                0.0
+            },
             store_commit_mean_ms: if commits > 0.0 {
                 commit_sum / commits * 1e3
             } else {

@@ -65,6 +65,10 @@ pub struct SchedulerStats {
     /// Of `steps`, those whose plant stages ran over SIMD lanes with three
     /// other runs' ([`cranetwin_twin::step_lanes`]).
     pub lane_steps: AtomicU64,
+    /// Of `steps`, those whose controller sampled with its nominal pass
+    /// taken over lanes with three other runs' (a 2-SMC on the
+    /// ground-frame sway whose nominal model is its plant).
+    pub control_lane_steps: AtomicU64,
     /// Largest lag of a paced run behind the wall clock after its batch,
     /// in the last second (ns), one slot per worker: below a control
     /// period, it keeps real time. Read through [`Self::max_lag_s`].
@@ -99,6 +103,7 @@ impl Default for SchedulerStats {
         Self {
             steps: AtomicU64::new(0),
             lane_steps: AtomicU64::new(0),
+            control_lane_steps: AtomicU64::new(0),
             max_lag_ns: [const { AtomicU64::new(0) }; GAUGE_SLOTS],
             max_stale_ns: [const { AtomicU64::new(0) }; GAUGE_SLOTS],
             late_batches: AtomicU64::new(0),
@@ -148,6 +153,7 @@ struct WindowStats {
     stale: f64,
     steps: u64,
     lane_steps: u64,
+    control_lane_steps: u64,
     busy: Duration,
 }
 
@@ -165,6 +171,8 @@ impl WindowStats {
             .fetch_add((self.stale * 1e9) as u64, Ordering::Relaxed);
         st.steps.fetch_add(self.steps, Ordering::Relaxed);
         st.lane_steps.fetch_add(self.lane_steps, Ordering::Relaxed);
+        st.control_lane_steps
+            .fetch_add(self.control_lane_steps, Ordering::Relaxed);
         st.busy_ns.fetch_add(
             u64::try_from(self.busy.as_nanos()).unwrap_or(u64::MAX),
             Ordering::Relaxed,
@@ -641,6 +649,9 @@ fn advance_group(
         let lane = step_lanes_of(&mut group, |job| (&mut *job.stepper, &mut job.row[..]));
         if lane.in_lanes {
             w.lane_steps += LANES as u64;
+        }
+        if lane.controls_in_lanes {
+            w.control_lane_steps += LANES as u64;
         }
         for k in 0..LANES {
             status[k] = lane.status[k];

@@ -64,12 +64,19 @@ pub async fn metrics(State(state): State<AppStateRef>) -> impl IntoResponse {
         "cranetwin_steps_total {}",
         st.steps.load(Ordering::Relaxed)
     );
-    let _ = writeln!(w, "# HELP cranetwin_lane_steps_total Of the physics steps, those whose plant stages ran over SIMD lanes together with those of three other twins of the same model.
+    let _ = writeln!(w, "# HELP cranetwin_lane_steps_total Of the physics steps, those whose plant stages ran over SIMD lanes together with those of three other twins of the same plant (the payload mass aside).
 # TYPE cranetwin_lane_steps_total counter");
     let _ = writeln!(
         w,
         "cranetwin_lane_steps_total {}",
         st.lane_steps.load(Ordering::Relaxed)
+    );
+    let _ = writeln!(w, "# HELP cranetwin_control_lane_steps_total Of the physics steps, those whose controller sampled with its nominal pass taken over SIMD lanes together with three other twins' (2-SMC on the ground-frame sway, nominal model the plant).
+# TYPE cranetwin_control_lane_steps_total counter");
+    let _ = writeln!(
+        w,
+        "cranetwin_control_lane_steps_total {}",
+        st.control_lane_steps.load(Ordering::Relaxed)
     );
     let _ = writeln!(
         w,

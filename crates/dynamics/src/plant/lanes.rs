@@ -86,10 +86,8 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     /// and wind; [`PlantLanes`]).
     pub fn lanes<const W: usize>(plants: [&Plant<M, N>; W]) -> Option<PlantLanes<M, N, W>> {
         let first = plants[0];
-        for p in &plants[1..] {
-            if **p != *first && !first.same_but_payload(p) {
-                return None;
-            }
+        if !plants[1..].iter().all(|p| first.shares_lanes_with(p)) {
+            return None;
         }
         let per_twin = plants.map(|p| p.model.point_masses());
         Some(PlantLanes {
@@ -98,8 +96,13 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         })
     }
 
-    /// Whether `other` is this plant with another payload mass.
-    fn same_but_payload(&self, other: &Self) -> bool {
+    /// Whether `other` is this plant, or this plant with another payload
+    /// mass: whether the two may share a pass over lanes
+    /// ([`Plant::lanes`]).
+    pub fn shares_lanes_with(&self, other: &Self) -> bool {
+        if other == self {
+            return true;
+        }
         let mut other = other.clone();
         other
             .model
@@ -111,6 +114,8 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
 
 impl<M: CraneModel<N>, const N: usize, const W: usize> PlantLanes<M, N, W> {
     /// The first twin's plant: the model, friction and wind of all `W`.
+    /// Past `M` and `h` no mass enters, so its
+    /// [`Plant::acceleration_from_terms`] serves all `W` lanes.
     pub fn plant(&self) -> &Plant<M, N> {
         &self.plant
     }
@@ -163,22 +168,8 @@ impl<M: CraneModel<N>, const N: usize, const W: usize> PlantLanes<M, N, W> {
         include_coulomb: bool,
     ) -> Option<SVector<Lanes<W>, N>> {
         let terms = self.inertial_terms(q, qd, &ext.vessel);
-        self.acceleration_from_terms(&terms, q, qd, u, ext, include_coulomb)
-    }
-
-    /// [`Plant::acceleration_from_terms`] of the `W` twins: past `M` and
-    /// `h`, no mass enters.
-    pub fn acceleration_from_terms(
-        &self,
-        terms: &InertialTerms<Lanes<W>, N>,
-        q: &SVector<Lanes<W>, N>,
-        qd: &SVector<Lanes<W>, N>,
-        u: &[Lanes<W>],
-        ext: &External<Lanes<W>, N>,
-        include_coulomb: bool,
-    ) -> Option<SVector<Lanes<W>, N>> {
         self.plant
-            .acceleration_from_terms(terms, q, qd, u, ext, include_coulomb)
+            .acceleration_from_terms(&terms, q, qd, u, ext, include_coulomb)
     }
 }
 

@@ -287,7 +287,9 @@ where
             wind_velocity_m_s: wind,
         };
         let qdd = match terms {
-            Some(terms) => plant.acceleration_from_terms(&terms, q, qd, u, &ext, true),
+            Some(terms) => plant
+                .plant()
+                .acceleration_from_terms(&terms, q, qd, u, &ext, true),
             None => plant.acceleration_generic(q, qd, u, &ext, true),
         }?;
         qdd.iter()

@@ -343,7 +343,7 @@ pub trait TwinStepper: Send {
     fn as_any_mut(&mut self) -> &mut dyn std::any::Any;
     /// Whether `other` steps the same plant, model and parameters, now,
     /// but for the payload mass: only such runs step together in lanes
-    /// ([`step_lanes`]; `Plant::lanes`), so an owner keeps them side by
+    /// ([`step_lanes`]; `Plant::shares_lanes_with`), so an owner keeps them side by
     /// side.
     fn shares_lanes_with(&self, other: &dyn TwinStepper) -> bool;
     /// The run as `Any`, for [`TwinStepper::shares_lanes_with`].
@@ -905,7 +905,7 @@ where
         other
             .as_any()
             .downcast_ref::<Self>()
-            .is_some_and(|o| Plant::lanes([&self.plant, &o.plant]).is_some())
+            .is_some_and(|o| self.plant.shares_lanes_with(&o.plant))
     }
 
     fn as_any(&self) -> &dyn std::any::Any {

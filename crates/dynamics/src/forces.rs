@@ -1,6 +1,7 @@
 //! Generalised forces besides inertia and gravity: friction, wind drag on
 //! the payload, external disturbances.
 
+use crate::lanes::Lanes;
 use crate::real::Real;
 use serde::{Deserialize, Serialize};
 
@@ -178,10 +179,11 @@ impl WindDrag {
     /// ground frame) in a horizontal wind, N, over any scalar (the
     /// linearisation sees the aerodynamic damping). With
     /// [`AirVelocity::Absolute`] the payload's velocity is ignored and the
-    /// force is horizontal, as in (3.10).
-    pub fn force_on<S: Real>(
+    /// force is horizontal, as in (3.10). The wind is one `f64` pair, or
+    /// one pair per lane ([`WindComponent`]).
+    pub fn force_on<S: Real, Wind: WindComponent<S>>(
         &self,
-        wind_velocity_m_s: [f64; 2],
+        wind_velocity_m_s: [Wind; 2],
         payload_velocity: &[S; 3],
     ) -> [S; 3] {
         let factor = self.factor();
@@ -190,13 +192,13 @@ impl WindDrag {
         }
         match self.air_velocity {
             AirVelocity::Absolute => {
-                let [fx, fy] = self.force(wind_velocity_m_s);
-                [S::from(fx), S::from(fy), S::zero()]
+                let [fx, fy] = Wind::absolute_force(self, wind_velocity_m_s);
+                [fx, fy, S::zero()]
             }
             AirVelocity::RelativeToPayload => {
                 let v = [
-                    -payload_velocity[0] + wind_velocity_m_s[0],
-                    -payload_velocity[1] + wind_velocity_m_s[1],
+                    wind_velocity_m_s[0].added_to(-payload_velocity[0]),
+                    wind_velocity_m_s[1].added_to(-payload_velocity[1]),
                     -payload_velocity[2],
                 ];
                 let speed2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
@@ -225,6 +227,42 @@ impl WindDrag {
             crate::model::within_limit(field, v)?;
         }
         Ok(())
+    }
+}
+
+/// A component of the horizontal wind velocity as the drag over a scalar
+/// `S` takes it: one `f64` for the whole pass, or, over
+/// [`Lanes`], one per lane, so that twins of one crane in different winds
+/// share a pass. Either way lane `k` takes the IEEE operations of its own
+/// `f64` pass, so its bits are its own.
+pub trait WindComponent<S>: Copy {
+    /// `s + self`: the air's velocity relative to the payload, `s` the
+    /// payload's velocity negated.
+    fn added_to(self, s: S) -> S;
+    /// [`WindDrag::force`] of the wind `w`, as constants of `S`.
+    fn absolute_force(drag: &WindDrag, w: [Self; 2]) -> [S; 2];
+}
+
+impl<S: Real> WindComponent<S> for f64 {
+    #[inline(always)]
+    fn added_to(self, s: S) -> S {
+        s + self
+    }
+
+    fn absolute_force(drag: &WindDrag, w: [f64; 2]) -> [S; 2] {
+        drag.force(w).map(S::from)
+    }
+}
+
+impl<const W: usize> WindComponent<Lanes<W>> for Lanes<W> {
+    #[inline(always)]
+    fn added_to(self, s: Lanes<W>) -> Lanes<W> {
+        s + self
+    }
+
+    fn absolute_force(drag: &WindDrag, w: [Lanes<W>; 2]) -> [Lanes<W>; 2] {
+        let per_lane: [[f64; 2]; W] = std::array::from_fn(|k| drag.force([w[0].0[k], w[1].0[k]]));
+        std::array::from_fn(|c| Lanes(std::array::from_fn(|k| per_lane[k][c])))
     }
 }
 

@@ -12,6 +12,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::{External, GroundSwayJets, InertialTerms, Plant};
+use crate::forces::WindComponent;
 use crate::lanes::Lanes;
 use crate::model::{CraneModel, MAX_POINTS};
 
@@ -73,7 +74,9 @@ pub struct TermsAndSwayLanes<const N: usize, const W: usize> {
 /// and wind exposure, and the point masses lane by lane. A fleet's cranes
 /// of one type carry different payloads, and a transfer may pick one up or
 /// set it down: plants that differ in their payload mass alone still share
-/// a pass, each lane with its own masses ([`Plant::lanes`]).
+/// a pass, each lane with its own masses ([`Plant::lanes`]). The wind
+/// itself is the environment's, and may be each lane's own
+/// ([`Self::acceleration_generic`]).
 #[derive(Debug, Clone)]
 pub struct PlantLanes<M, const N: usize, const W: usize> {
     plant: Plant<M, N>,
@@ -158,13 +161,14 @@ impl<M: CraneModel<N>, const N: usize, const W: usize> PlantLanes<M, N, W> {
         }
     }
 
-    /// [`Plant::acceleration_generic`] of the `W` twins.
-    pub fn acceleration_generic(
+    /// [`Plant::acceleration_generic`] of the `W` twins, in one wind or
+    /// each in its own.
+    pub fn acceleration_generic<Wind: WindComponent<Lanes<W>>>(
         &self,
         q: &SVector<Lanes<W>, N>,
         qd: &SVector<Lanes<W>, N>,
         u: &[Lanes<W>],
-        ext: &External<Lanes<W>, N>,
+        ext: &External<Lanes<W>, N, Wind>,
         include_coulomb: bool,
     ) -> Option<SVector<Lanes<W>, N>> {
         let terms = self.inertial_terms(q, qd, &ext.vessel);
@@ -174,11 +178,11 @@ impl<M: CraneModel<N>, const N: usize, const W: usize> PlantLanes<M, N, W> {
 }
 
 /// The pass over [`Lanes`](crate::lanes::Lanes) against the pass over
-/// `f64`, lane by lane, to the bit: every model, both Coulomb laws, wind
-/// relative to the payload, a moving and a still vessel, lanes on
-/// different sides of the pass's branches (a coordinate at rest, moving
-/// forwards and backwards; the air still relative to the payload in one
-/// lane only).
+/// `f64`, lane by lane, to the bit: every model, both Coulomb laws, both
+/// drag laws with each lane in its own wind, a moving and a still vessel,
+/// lanes on different sides of the pass's branches (a coordinate at rest,
+/// moving forwards and backwards; the air still relative to the payload in
+/// one lane only).
 #[cfg(test)]
 mod tests {
     use super::super::*;
@@ -237,12 +241,14 @@ mod tests {
         });
         let d: [SVector<f64, N>; W] =
             std::array::from_fn(|k| SVector::from_fn(|i, _| 0.1 * (k as f64 - i as f64)));
-        for law in [
+        let laws = [
             CoulombLaw::Sign,
             CoulombLaw::Tanh {
                 velocity_scale: 0.02,
             },
-        ] {
+        ];
+        let airs = [AirVelocity::RelativeToPayload, AirVelocity::Absolute];
+        for (law, air) in laws.into_iter().flat_map(|l| airs.map(|a| (l, a))) {
             let friction = Friction {
                 viscous: [0.3; N],
                 coulomb: [0.7; N],
@@ -250,7 +256,7 @@ mod tests {
             };
             let wind = WindDrag {
                 payload_area_m2: 2.0,
-                air_velocity: AirVelocity::RelativeToPayload,
+                air_velocity: air,
                 ..WindDrag::default()
             };
             let plant = Plant::with_forces(model.clone(), friction, wind).unwrap();
@@ -264,25 +270,34 @@ mod tests {
             });
             let group = Plant::lanes(plants.each_ref()).expect("plants apart in payload only");
             for vessel in vessels {
-                // On a still vessel with no wind, lane 0's payload is at
-                // rest in still air: the drag's zero-speed branch.
+                // Each lane in its own wind. On a still vessel, lane 0's
+                // payload is at rest in still air: the drag's zero-speed
+                // branch, beside lanes in moving air.
                 let still = vessel.iter().flatten().all(|x| *x == 0.0);
-                let wind_velocity_m_s = if still { [0.0, 0.0] } else { [4.0, -1.5] };
+                let winds: [[f64; 2]; W] = std::array::from_fn(|k| {
+                    if still && k == 0 {
+                        [0.0, 0.0]
+                    } else {
+                        [4.0 - 1.5 * k as f64, -1.5 + 0.7 * k as f64]
+                    }
+                });
                 let ext = |k: usize| External::<f64, N> {
                     vessel: *vessel,
                     disturbance: d[k],
-                    wind_velocity_m_s,
+                    wind_velocity_m_s: winds[k],
                 };
-                let ext_l = External::<Lanes<W>, N> {
+                let ext_l = External::<Lanes<W>, N, Lanes<W>> {
                     vessel: vessel.map(|row| row.map(Lanes::splat)),
                     disturbance: gather(&d),
-                    wind_velocity_m_s,
+                    wind_velocity_m_s: std::array::from_fn(|c| {
+                        Lanes(std::array::from_fn(|k| winds[k][c]))
+                    }),
                 };
                 let (ql, qdl) = (gather(&q), gather(&qd));
                 let ul: Vec<Lanes<W>> = (0..m)
                     .map(|j| Lanes(std::array::from_fn(|k| u[k][j])))
                     .collect();
-                let name = format!("{} {law:?} still={still}", M::KIND);
+                let name = format!("{} {law:?} {air:?} still={still}", M::KIND);
 
                 let a = group
                     .acceleration_generic(&ql, &qdl, &ul, &ext_l, true)

@@ -30,7 +30,7 @@ use nalgebra::{Const, Matrix3, SMatrix, SVector, Vector3, U1};
 use num_dual::{Dual64, DualNum, DualVec};
 
 use crate::error::{ParamError, StepError};
-use crate::forces::{CoulombLaw, Friction, WindDrag, WindLoad};
+use crate::forces::{CoulombLaw, Friction, WindComponent, WindDrag, WindLoad};
 use crate::model::{Bodies, CoordinateKind, CraneModel, VesselCoupling, MAX_ROTORS};
 use crate::path_jet::PathJet;
 use crate::real::Real;
@@ -69,12 +69,13 @@ impl<const N: usize> Environment<N> {
 
 /// The environment over a generic scalar: vessel `[pose, rate,
 /// acceleration]` (order of [`crate::vessel::Pose6::to_array`]),
-/// disturbance, and the horizontal wind.
+/// disturbance, and the horizontal wind: one `f64` pair, or over lanes
+/// one pair per lane ([`crate::forces::WindComponent`]).
 #[derive(Debug, Clone, Copy)]
-pub struct External<S, const N: usize> {
+pub struct External<S, const N: usize, Wind = f64> {
     pub vessel: [[S; 6]; 3],
     pub disturbance: SVector<S, N>,
-    pub wind_velocity_m_s: [f64; 2],
+    pub wind_velocity_m_s: [Wind; 2],
 }
 
 /// Mass matrix, inertial-and-gravity bias and energies, in a generic scalar.
@@ -499,10 +500,10 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
 
     /// Generalised force of the wind on the payload, `J_pᵀ F`, from the
     /// payload's Jacobian and velocity in `terms`.
-    pub fn wind_force<S: Real>(
+    pub fn wind_force<S: Real, Wind: WindComponent<S>>(
         &self,
         terms: &InertialTerms<S, N>,
-        wind_velocity_m_s: [f64; 2],
+        wind_velocity_m_s: [Wind; 2],
     ) -> SVector<S, N> {
         let f = self
             .wind
@@ -546,12 +547,12 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
 
     /// `q̈` over a generic scalar: `M⁻¹ (τ(u) − h − d)`. `None` if `M` is
     /// not positive definite.
-    pub fn acceleration_generic<S: Real>(
+    pub fn acceleration_generic<S: Real, Wind: WindComponent<S>>(
         &self,
         q: &SVector<S, N>,
         qd: &SVector<S, N>,
         u: &[S],
-        ext: &External<S, N>,
+        ext: &External<S, N, Wind>,
         include_coulomb: bool,
     ) -> Option<SVector<S, N>> {
         let terms = self.inertial_terms(q, qd, &ext.vessel);
@@ -559,13 +560,13 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     }
 
     /// The rest of [`Self::acceleration_generic`] once `M` and `h` are known.
-    pub fn acceleration_from_terms<S: Real>(
+    pub fn acceleration_from_terms<S: Real, Wind: WindComponent<S>>(
         &self,
         terms: &InertialTerms<S, N>,
         q: &SVector<S, N>,
         qd: &SVector<S, N>,
         u: &[S],
-        ext: &External<S, N>,
+        ext: &External<S, N, Wind>,
         include_coulomb: bool,
     ) -> Option<SVector<S, N>> {
         let tau = self.generalized_input(q, &ext.vessel[0], u);

@@ -1,6 +1,7 @@
-//! Stepping runs of one plant together (one model, friction and wind; the
-//! payload mass may differ), the plant's RK4 stages and the controllers'
-//! nominal pass over SIMD lanes.
+//! Stepping runs of one plant together (one model, friction and wind
+//! exposure; the payload mass may differ, and each run is in its own sea
+//! and wind), the plant's RK4 stages and the controllers' nominal pass
+//! over SIMD lanes.
 //!
 //! Each run still prepares its own step: its row, its references, its
 //! controller's sample ([`Stepper::begin`], [`Stepper::finish`]). When the
@@ -22,7 +23,7 @@
 //! does not integrate this step (ended, faulted); runs of different steps;
 //! a stage that a run's own step would refuse (a state outside the model,
 //! a non-finite input or vessel, a singular mass matrix, a non-finite
-//! acceleration or state); lanes with different winds, or with a vessel
+//! acceleration or state); lanes with a vessel
 //! angle at rest in some and not in others (the pass skips a still angle's
 //! terms only when it is still in every lane). The one-at-a-time step is
 //! then the run's ordinary step, with its ordinary errors. (The first
@@ -261,16 +262,12 @@ where
                  envs: &[Environment<N>; LANES],
                  terms: Option<InertialTerms<L, N>>|
      -> Option<SVector<L, N>> {
-        let wind = envs[0].wind_velocity_m_s;
         let mut vessels = [[[0.0; 6]; 3]; LANES];
         for k in 0..LANES {
             runs[k]
                 .plant
                 .check_state(ts[k], &lane(q, k), &lane(qd, k))
                 .ok()?;
-            if envs[k].wind_velocity_m_s != wind {
-                return None;
-            }
             vessels[k] = vessel_arrays(
                 &runs[k]
                     .plant
@@ -278,13 +275,17 @@ where
                     .ok()?,
             );
         }
-        let ext = External::<L, N> {
+        // Each lane in its own wind (twins on other vessels, gusts of
+        // other seeds): a drag over lanes takes each lane's.
+        let ext = External::<L, N, L> {
             vessel: vessel_lanes(&vessels)?,
             disturbance: gather(
                 std::array::from_fn::<_, LANES, _>(|k| SVector::from(envs[k].disturbance))
                     .each_ref(),
             ),
-            wind_velocity_m_s: wind,
+            wind_velocity_m_s: std::array::from_fn(|c| {
+                Lanes(std::array::from_fn(|k| envs[k].wind_velocity_m_s[c]))
+            }),
         };
         let qdd = match terms {
             Some(terms) => plant
@@ -530,6 +531,28 @@ mod tests {
                         serde_json::json!({ "payload_mass_kg": 10.0e3 - 1.5e3 * k as f64 })
                 },
             )
+        });
+        let (in_lanes, controls, _) = grouped_as_alone(scenarios, [0; LANES], 50);
+        assert_eq!((in_lanes, controls), (50, 50));
+    }
+
+    /// Twins of one crane exposed to wind, each in its own gusty wind
+    /// (another mean speed, direction and seed: cranes on other vessels):
+    /// one pass over lanes, each lane's drag from its own wind, every row
+    /// the run's own. Until session 22 such runs stepped one at a time.
+    #[test]
+    fn runs_in_their_own_winds_step_in_lanes() {
+        let scenarios = std::array::from_fn(|k| {
+            scenario(BENCH, |v| {
+                v["model"]["wind"] = serde_json::json!({ "payload_area_m2": 2.0 });
+                v["wind"] = serde_json::json!({
+                    "mean_speed_m_s": 8.0 + 2.0 * k as f64,
+                    "direction_rad": 0.5 * k as f64,
+                    "gust": { "kind": "npd" },
+                    "components": 50,
+                    "seed": k,
+                });
+            })
         });
         let (in_lanes, controls, _) = grouped_as_alone(scenarios, [0; LANES], 50);
         assert_eq!((in_lanes, controls), (50, 50));

@@ -1913,6 +1913,88 @@ fn paced_twins_stepped_in_lanes_store_what_they_store_alone() {
     }
 }
 
+/// A sweep of fast simulations on one worker, one crane with another
+/// payload, switching gain and gusty wind each (a what-if over a fleet):
+/// the worker steps them four at a time over SIMD lanes, as it does paced
+/// twins, each lane in its own wind, and every simulation stores the
+/// trajectory a service stepping each alone stores, byte for byte.
+#[test]
+fn fast_simulations_stepped_in_lanes_store_what_they_store_alone() {
+    let boom: Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("bench/service-boom-3d-smc2.json")).unwrap(),
+    )
+    .unwrap();
+    let sweep: Vec<Value> = (0..5)
+        .map(|k| {
+            let mut s = boom.clone();
+            s["duration_s"] = json!(20.0);
+            s["reference"][0]["duration_s"] = json!(10.0);
+            s["model"]["params"] = json!({"payload_mass_kg": 8.0e3 + 1.0e3 * k as f64});
+            s["model"]["wind"] = json!({"payload_area_m2": 2.0});
+            s["wind"] = json!({"mean_speed_m_s": 6.0 + 2.0 * k as f64, "direction_rad": 0.4 * k as f64,
+                               "gust": {"kind": "npd"}, "components": 50, "seed": k});
+            s["controller"]["law"]["eta"] = json!([25.0 + 2.0 * k as f64, 30.0, 30.0]);
+            json!({"scenario": s, "pace": "fast"})
+        })
+        .collect();
+    let trajectories = |name: &str, config: &str| -> (Vec<String>, [f64; 3]) {
+        let (_dir, svc) = start_configured(name, config);
+        let runs: Vec<String> = sweep
+            .iter()
+            .map(|req| {
+                let r = svc.post("/api/v1/simulations", req);
+                assert_eq!(r.status, 202, "{}", r.text);
+                r.json()["run_id"].as_str().unwrap().to_string()
+            })
+            .collect();
+        let csv = runs
+            .iter()
+            .map(|run| {
+                let done = svc.wait_run(run, Duration::from_secs(120));
+                assert_eq!(done["status"], "finished", "{done}");
+                let r = svc.get(&format!("/api/v1/runs/{run}/trajectory?format=csv"));
+                assert_eq!(r.status, 200, "{}", r.text);
+                r.text
+            })
+            .collect();
+        // Published once a second, and when the worker runs out of runs.
+        std::thread::sleep(Duration::from_millis(1200));
+        let counts = [
+            "cranetwin_lane_steps_total",
+            "cranetwin_control_lane_steps_total",
+            "cranetwin_steps_total",
+        ]
+        .map(|m| svc.metric(m));
+        (csv, counts)
+    };
+    let (grouped, [lanes, controls, steps]) = trajectories("fast-lanes-on", "workers = 1\n");
+    let (alone, [no_lanes, _, steps_alone]) =
+        trajectories("fast-lanes-off", "workers = 1\nstep_in_lanes = false\n");
+    eprintln!("{lanes} of {steps} steps in lanes, {controls} with the controllers' passes");
+    // 20 000 steps of 1 ms and the step that writes the last row, each.
+    assert_eq!(steps, 5.0 * 20001.0);
+    assert_eq!(steps_alone, steps);
+    assert_eq!(no_lanes, 0.0);
+    // Four of the five step together from the fourth's start to the first
+    // one's end; the fifth, and each run before its group forms, alone
+    // (the posts take a few of the runs' milliseconds each).
+    assert!(lanes >= 0.5 * steps, "{lanes} of {steps} steps in lanes");
+    assert!(
+        controls >= 0.5 * steps,
+        "{controls} of {steps} with the passes in lanes"
+    );
+    for (k, (g, a)) in grouped.iter().zip(&alone).enumerate() {
+        assert!(
+            g.lines().count() > 250,
+            "simulation {k}: {} rows",
+            g.lines().count()
+        );
+        assert!(g == a, "simulation {k}: the trajectories differ");
+    }
+    // The sweep's members differ: the comparison is not of one run.
+    assert!(grouped[0] != grouped[4]);
+}
+
 /// A mixed fleet on one worker, its twins started in turn: a gantry, a
 /// boom, a boom whose hoist has viscous friction, a gantry, …, each boom
 /// of the first kind with its own payload. The worker keeps the runs of

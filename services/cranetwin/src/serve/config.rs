@@ -32,7 +32,7 @@ pub struct ServeArgs {
     /// Worker threads stepping the twins [default: one per core].
     #[arg(long)]
     pub workers: Option<usize>,
-    /// Step every twin alone, never four of one model together over SIMD
+    /// Step every run alone, never four of one plant together over SIMD
     /// lanes (the same numbers either way; lanes are faster).
     #[arg(long)]
     pub no_lanes: bool,
@@ -65,7 +65,7 @@ pub struct ServeConfig {
     /// Bearer token for mutating requests; required beyond loopback.
     pub token: Option<String>,
     pub workers: usize,
-    /// Workers step paced twins of one model four at a time, the plant
+    /// Workers step runs of one plant and pace four at a time, the plant
     /// over SIMD lanes (`cranetwin_twin::step_lanes`); the same numbers as
     /// alone.
     pub step_in_lanes: bool,

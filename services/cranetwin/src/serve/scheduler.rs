@@ -415,8 +415,8 @@ fn worker(
                     i += 1;
                     continue;
                 }
-                if lanes && pass == Pace::Realtime && groupable(&jobs, i) {
-                    i += visit_group(&mut jobs, i, &sinks, &mut window);
+                if lanes && groupable(&jobs, i) {
+                    i += visit_group(&mut jobs, i, fast_slice, &sinks, &mut window);
                     continue;
                 }
                 if visit(&mut jobs, i, fast_slice, &sinks, &mut window) {
@@ -542,15 +542,16 @@ fn add_job(jobs: &mut Vec<Job>, mut job: Job) {
     }
 }
 
-/// Whether the four runs from `i` are paced runs the worker may visit as
-/// a group: none cancelled (a cancelled run ends alone in its visit).
-/// Runs of different plants in a group are stepped one at a time by
-/// [`cranetwin_twin::step_lanes`] itself.
+/// Whether the four runs from `i` are runs of one pace the worker may
+/// visit as a group: none cancelled (a cancelled run ends alone in its
+/// visit). Runs of different plants in a group are stepped one at a time
+/// by [`cranetwin_twin::step_lanes`] itself.
 fn groupable(jobs: &[Job], i: usize) -> bool {
     jobs.get(i..i + LANES).is_some_and(|group| {
+        let pace = group[0].run.pace;
         group
             .iter()
-            .all(|j| j.run.pace == Pace::Realtime && !j.run.cancel.load(Ordering::Acquire))
+            .all(|j| j.run.pace == pace && !j.run.cancel.load(Ordering::Acquire))
     })
 }
 
@@ -558,12 +559,18 @@ fn groupable(jobs: &[Job], i: usize) -> bool {
 /// runs that ended are finished and removed, in order. Returns how many
 /// of the four are still in `jobs` (the next run to visit is at `i` plus
 /// that).
-fn visit_group(jobs: &mut Vec<Job>, i: usize, sinks: &Sinks, w: &mut WindowStats) -> usize {
+fn visit_group(
+    jobs: &mut Vec<Job>,
+    i: usize,
+    fast_slice: Duration,
+    sinks: &Sinks,
+    w: &mut WindowStats,
+) -> usize {
     let group: &mut [Job; LANES] = (&mut jobs[i..i + LANES])
         .try_into()
         .expect("groupable checked the length");
     let stepped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        advance_group(group.each_mut(), sinks, w)
+        advance_group(group.each_mut(), fast_slice, sinks, w)
     }));
     let ended: [Option<(StoredStatus, Option<String>)>; LANES] = match stepped {
         Ok(status) => {
@@ -629,23 +636,38 @@ fn panic_text(panic: &Box<dyn std::any::Any + Send>) -> String {
         .unwrap_or_default()
 }
 
-/// Four paced runs' batches of a tick: stepped together while all four
-/// are due, the plant of runs of one model over SIMD lanes
-/// ([`cranetwin_twin::step_lanes`], the same numbers as alone), then each alone up to its
-/// wall clock. A run with nothing due takes no step, as alone.
+/// Four runs' batches of a tick, stepped together while all four are
+/// due, the plant of runs of one plant over SIMD lanes
+/// ([`cranetwin_twin::step_lanes`], the same numbers as alone).
+///
+/// Four paced runs then step each alone up to its wall clock; a run with
+/// nothing due takes no step, as alone. Four fast runs step together for
+/// the four slices they would take alone (`fast_slice` each, the clock
+/// read every 8 steps) or until one ends: the others wait for the next
+/// tick, where the worker groups them anew.
 fn advance_group(
     mut group: [&mut Job; LANES],
+    fast_slice: Duration,
     sinks: &Sinks,
     w: &mut WindowStats,
 ) -> [StepStatus; LANES] {
     let targets = group.each_mut().map(|job| begin(job, sinks, w));
+    let fast = targets.iter().all(|t| matches!(t, Batch::Fast));
+    let slice = Instant::now();
+    let budget = fast_slice * LANES as u32;
     let mut status = [StepStatus::Continue; LANES];
     let mut steps = [0u64; LANES];
     let due = |job: &Job, target: Batch| match target {
         Batch::UpTo(target) => job.stepper.t() <= target,
-        Batch::NotDue | Batch::Fast => false,
+        Batch::Fast => true,
+        Batch::NotDue => false,
     };
+    let mut together = 0u64;
     while (0..LANES).all(|k| status[k] == StepStatus::Continue && due(group[k], targets[k])) {
+        if fast && together > 0 && together.is_multiple_of(8) && slice.elapsed() >= budget {
+            break;
+        }
+        together += 1;
         let lane = step_lanes_of(&mut group, |job| (&mut *job.stepper, &mut job.row[..]));
         if lane.in_lanes {
             w.lane_steps += LANES as u64;
@@ -660,12 +682,16 @@ fn advance_group(
         }
     }
     for k in 0..LANES {
-        while status[k] == StepStatus::Continue && due(group[k], targets[k]) {
-            status[k] = step_once(group[k], sinks);
-            steps[k] += 1;
-        }
-        if let Batch::UpTo(_) = targets[k] {
-            end_batch(group[k], w, status[k], steps[k], true);
+        match targets[k] {
+            Batch::UpTo(_) => {
+                while status[k] == StepStatus::Continue && due(group[k], targets[k]) {
+                    status[k] = step_once(group[k], sinks);
+                    steps[k] += 1;
+                }
+                end_batch(group[k], w, status[k], steps[k], true);
+            }
+            Batch::Fast => end_batch(group[k], w, status[k], steps[k], false),
+            Batch::NotDue => {}
         }
     }
     status

@@ -1885,18 +1885,7 @@ fn paced_twins_stepped_in_lanes_store_what_they_store_alone() {
                 )
             })
             .collect();
-        let csv = runs
-            .iter()
-            .map(|run| {
-                let done = svc.wait_run(run, Duration::from_secs(30));
-                assert_eq!(done["status"], "finished", "{done}");
-                let r = svc.get(&format!("/api/v1/runs/{run}/trajectory?format=csv"));
-                assert_eq!(r.status, 200, "{}", r.text);
-                r.text
-            })
-            .collect();
-        // Published once a second, and when the worker runs out of runs.
-        std::thread::sleep(Duration::from_millis(1200));
+        let csv = finished_trajectories(&svc, &runs, Duration::from_secs(30));
         (csv, svc.metric("cranetwin_lane_steps_total"))
     };
     let (grouped, lane_steps) = trajectories("lanes-on", "workers = 1\n");
@@ -1911,6 +1900,24 @@ fn paced_twins_stepped_in_lanes_store_what_they_store_alone() {
         );
         assert!(g == a, "twin {k}: the trajectories differ");
     }
+}
+
+/// The CSV trajectories of `runs` once each has finished (within
+/// `timeout`), and time for the workers to publish their step counters
+/// (once a second, and when a worker runs out of runs).
+fn finished_trajectories(svc: &Service, runs: &[String], timeout: Duration) -> Vec<String> {
+    let csv = runs
+        .iter()
+        .map(|run| {
+            let done = svc.wait_run(run, timeout);
+            assert_eq!(done["status"], "finished", "{done}");
+            let r = svc.get(&format!("/api/v1/runs/{run}/trajectory?format=csv"));
+            assert_eq!(r.status, 200, "{}", r.text);
+            r.text
+        })
+        .collect();
+    std::thread::sleep(Duration::from_millis(1200));
+    csv
 }
 
 /// A sweep of fast simulations on one worker, one crane with another
@@ -1947,18 +1954,7 @@ fn fast_simulations_stepped_in_lanes_store_what_they_store_alone() {
                 r.json()["run_id"].as_str().unwrap().to_string()
             })
             .collect();
-        let csv = runs
-            .iter()
-            .map(|run| {
-                let done = svc.wait_run(run, Duration::from_secs(120));
-                assert_eq!(done["status"], "finished", "{done}");
-                let r = svc.get(&format!("/api/v1/runs/{run}/trajectory?format=csv"));
-                assert_eq!(r.status, 200, "{}", r.text);
-                r.text
-            })
-            .collect();
-        // Published once a second, and when the worker runs out of runs.
-        std::thread::sleep(Duration::from_millis(1200));
+        let csv = finished_trajectories(&svc, &runs, Duration::from_secs(120));
         let counts = [
             "cranetwin_lane_steps_total",
             "cranetwin_control_lane_steps_total",
@@ -1996,11 +1992,11 @@ fn fast_simulations_stepped_in_lanes_store_what_they_store_alone() {
 }
 
 /// A mixed fleet on one worker, its twins started in turn: a gantry, a
-/// boom, a boom whose hoist has viscous friction, a gantry, …, each boom
-/// of the first kind with its own payload. The worker keeps the runs of
-/// one plant (model and parameters, the payload mass aside) side by side,
-/// so that they form groups and step in lanes; a group of two plants
-/// would not.
+/// boom, a boom with a longer jib, a gantry, …, each boom of the first
+/// kind with its own payload and hoist friction. The worker keeps the
+/// runs of one plant (model and parameters, the payload mass and the
+/// friction coefficients aside) side by side, so that they form groups
+/// and step in lanes; a group of two plants would not.
 #[test]
 fn a_mixed_fleet_is_grouped_by_plant() {
     let (_dir, svc) = start_configured("lanes-mixed", "workers = 1\n");
@@ -2012,17 +2008,18 @@ fn a_mixed_fleet_is_grouped_by_plant() {
     let loaded = |k: usize| {
         let mut doc = twin_from_scenario(&boom);
         doc["model"]["params"] = json!({"payload_mass_kg": 10.0e3 + 1.0e3 * k as f64});
+        doc["model"]["friction"] = json!({"viscous": [0.0, 0.0, 2.0 * k as f64, 0.0, 0.0],
+                                          "coulomb": [0.0, 0.0, 0.0, 0.0, 0.0]});
         doc
     };
-    let mut frictional = twin_from_scenario(&boom);
-    frictional["model"]["friction"] =
-        json!({"viscous": [0.0, 0.0, 10.0, 0.0, 0.0], "coulomb": [0.0, 0.0, 0.0, 0.0, 0.0]});
+    let mut longer = twin_from_scenario(&boom);
+    longer["model"]["params"] = json!({"boom_length_m": 22.0});
     let mut runs = Vec::new();
     for k in 0..12 {
         let (doc, target) = match k % 3 {
             0 => (gantry.clone(), json!({"y": 1.0})),
             1 => (loaded(k), json!({"alpha": 0.1})),
-            _ => (frictional.clone(), json!({"alpha": 0.1})),
+            _ => (longer.clone(), json!({"alpha": 0.1})),
         };
         let twin = create_twin(&svc, &doc);
         runs.push(start_transfer(

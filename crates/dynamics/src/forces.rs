@@ -91,6 +91,66 @@ impl<const N: usize> Friction<N> {
     }
 }
 
+/// The Coulomb force `P sign(v)` of [`CoulombLaw::Sign`], as a number:
+/// `p`, `-p` or zero by the sign of the velocity `v`.
+fn signed_level(v: f64, p: f64) -> f64 {
+    if v > 0.0 {
+        p
+    } else if v < 0.0 {
+        -p
+    } else {
+        0.0
+    }
+}
+
+/// A friction coefficient as the friction over a scalar `S` takes it: one
+/// `f64` for the whole pass, or, over [`Lanes`], one per lane, so that
+/// cranes of one type with their own friction share a pass. Either way
+/// lane `k` takes the IEEE operations and branches of its own `f64` pass.
+pub trait FrictionCoefficient<S: Real>: Copy {
+    /// `v · self`.
+    fn times(self, v: S) -> S;
+    /// Where the coefficient is not zero (the force is then added), lane
+    /// by lane.
+    fn nonzero(self) -> S::Mask;
+    /// `self · sign(v)` as a constant of `S` ([`CoulombLaw::Sign`]).
+    fn signed_by(self, v: &S) -> S;
+}
+
+impl<S: Real> FrictionCoefficient<S> for f64 {
+    #[inline(always)]
+    fn times(self, v: S) -> S {
+        v * self
+    }
+
+    #[inline(always)]
+    fn nonzero(self) -> S::Mask {
+        S::zero().test(|_| self != 0.0)
+    }
+
+    #[inline(always)]
+    fn signed_by(self, v: &S) -> S {
+        v.map_real(|r| signed_level(r, self))
+    }
+}
+
+impl<const W: usize> FrictionCoefficient<Lanes<W>> for Lanes<W> {
+    #[inline(always)]
+    fn times(self, v: Lanes<W>) -> Lanes<W> {
+        v * self
+    }
+
+    #[inline(always)]
+    fn nonzero(self) -> [bool; W] {
+        self.test(|p| p != 0.0)
+    }
+
+    #[inline(always)]
+    fn signed_by(self, v: &Lanes<W>) -> Lanes<W> {
+        Lanes(std::array::from_fn(|k| signed_level(v.0[k], self.0[k])))
+    }
+}
+
 /// Which generalised coordinates the wind force reaches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

@@ -70,43 +70,53 @@ pub struct TermsAndSwayLanes<const N: usize, const W: usize> {
     pub per_twin: [(InertialTerms<f64, N>, GroundSwayJets<N>); W],
 }
 
-/// The plants of `W` twins as one plant over lanes: one model, friction
-/// and wind exposure, and the point masses lane by lane. A fleet's cranes
-/// of one type carry different payloads, and a transfer may pick one up or
-/// set it down: plants that differ in their payload mass alone still share
-/// a pass, each lane with its own masses ([`Plant::lanes`]). The wind
-/// itself is the environment's, and may be each lane's own
-/// ([`Self::acceleration_generic`]).
+/// The plants of `W` twins as one plant over lanes: one model, Coulomb
+/// law and wind exposure, and lane by lane the point masses and the
+/// friction coefficients. A fleet's cranes of one type carry different
+/// payloads, a transfer may pick one up or set it down, and each crane's
+/// friction is identified on its own: plants that differ in their payload
+/// mass and friction coefficients alone still share a pass, each lane
+/// with its own ([`Plant::lanes`]). The wind itself is the environment's,
+/// and may be each lane's own ([`Self::acceleration_generic`]).
 #[derive(Debug, Clone)]
 pub struct PlantLanes<M, const N: usize, const W: usize> {
     plant: Plant<M, N>,
     masses: [Lanes<W>; MAX_POINTS],
+    viscous: [Lanes<W>; N],
+    coulomb: [Lanes<W>; N],
 }
 
 impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     /// `W` plants as one over lanes, or `None` unless they are one plant
-    /// but for the payload mass (the pass evaluates one model, friction
-    /// and wind; [`PlantLanes`]).
+    /// but for the payload mass and the friction coefficients (the pass
+    /// evaluates one model, Coulomb law and wind exposure; [`PlantLanes`]).
     pub fn lanes<const W: usize>(plants: [&Plant<M, N>; W]) -> Option<PlantLanes<M, N, W>> {
         let first = plants[0];
         if !plants[1..].iter().all(|p| first.shares_lanes_with(p)) {
             return None;
         }
         let per_twin = plants.map(|p| p.model.point_masses());
+        let lanes_of = |f: fn(&Plant<M, N>) -> &[f64; N]| {
+            std::array::from_fn(|i| Lanes(std::array::from_fn(|k| f(plants[k])[i])))
+        };
         Some(PlantLanes {
             plant: first.clone(),
             masses: std::array::from_fn(|i| Lanes(std::array::from_fn(|k| per_twin[k][i]))),
+            viscous: lanes_of(|p| &p.friction.viscous),
+            coulomb: lanes_of(|p| &p.friction.coulomb),
         })
     }
 
     /// Whether `other` is this plant, or this plant with another payload
-    /// mass: whether the two may share a pass over lanes
-    /// ([`Plant::lanes`]).
+    /// mass or other friction coefficients (the Coulomb law the same):
+    /// whether the two may share a pass over lanes ([`Plant::lanes`]).
     pub fn shares_lanes_with(&self, other: &Self) -> bool {
         if other == self {
             return true;
         }
         let mut other = other.clone();
+        other.friction.viscous = self.friction.viscous;
+        other.friction.coulomb = self.friction.coulomb;
         other
             .model
             .set_payload_mass(self.model.payload_mass())
@@ -116,9 +126,8 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
 }
 
 impl<M: CraneModel<N>, const N: usize, const W: usize> PlantLanes<M, N, W> {
-    /// The first twin's plant: the model, friction and wind of all `W`.
-    /// Past `M` and `h` no mass enters, so its
-    /// [`Plant::acceleration_from_terms`] serves all `W` lanes.
+    /// The first twin's plant: the model, Coulomb law and wind exposure
+    /// of all `W`.
     pub fn plant(&self) -> &Plant<M, N> {
         &self.plant
     }
@@ -172,14 +181,31 @@ impl<M: CraneModel<N>, const N: usize, const W: usize> PlantLanes<M, N, W> {
         include_coulomb: bool,
     ) -> Option<SVector<Lanes<W>, N>> {
         let terms = self.inertial_terms(q, qd, &ext.vessel);
+        self.acceleration_from_terms(&terms, q, qd, u, ext, include_coulomb)
+    }
+
+    /// [`Plant::acceleration_from_terms`] of the `W` twins, each lane
+    /// with its own friction. Past `M` and `h` no mass enters.
+    pub fn acceleration_from_terms<Wind: WindComponent<Lanes<W>>>(
+        &self,
+        terms: &InertialTerms<Lanes<W>, N>,
+        q: &SVector<Lanes<W>, N>,
+        qd: &SVector<Lanes<W>, N>,
+        u: &[Lanes<W>],
+        ext: &External<Lanes<W>, N, Wind>,
+        include_coulomb: bool,
+    ) -> Option<SVector<Lanes<W>, N>> {
+        let friction =
+            self.plant
+                .friction_force_with(qd, include_coulomb, &self.viscous, &self.coulomb);
         self.plant
-            .acceleration_from_terms(&terms, q, qd, u, ext, include_coulomb)
+            .acceleration_given_friction(terms, q, u, ext, &friction)
     }
 }
 
 /// The pass over [`Lanes`](crate::lanes::Lanes) against the pass over
-/// `f64`, lane by lane, to the bit: every model, both Coulomb laws, both
-/// drag laws with each lane in its own wind, a moving and a still vessel,
+/// `f64`, lane by lane, to the bit: every model, both Coulomb laws with
+/// each lane's own friction, both drag laws with each lane in its own wind, a moving and a still vessel,
 /// lanes on different sides of the pass's branches (a coordinate at rest,
 /// moving forwards and backwards; the air still relative to the payload in
 /// one lane only).
@@ -260,12 +286,17 @@ mod tests {
                 ..WindDrag::default()
             };
             let plant = Plant::with_forces(model.clone(), friction, wind).unwrap();
-            // Each lane its own payload: the group's pass takes the masses
-            // lane by lane.
+            // Each lane its own payload and friction (lane 0 without a
+            // Coulomb term, beside lanes with one): the group's pass takes
+            // the masses and the coefficients lane by lane.
             let plants: [Plant<M, N>; W] = std::array::from_fn(|k| {
                 let mut p = plant.clone();
                 let kg = plant.model.payload_mass() * (1.0 + 0.25 * k as f64);
                 p.model.set_payload_mass(kg).unwrap();
+                for i in 0..N {
+                    p.friction.viscous[i] = 0.3 * (1.0 + 0.2 * k as f64) + 0.05 * i as f64;
+                    p.friction.coulomb[i] = 0.7 * k as f64 * (1.0 + 0.1 * i as f64);
+                }
                 p
             });
             let group = Plant::lanes(plants.each_ref()).expect("plants apart in payload only");
@@ -452,10 +483,11 @@ mod tests {
         }
     }
 
-    /// One pass evaluates one model, friction and wind: plants that differ
-    /// in anything but the payload mass do not share lanes.
+    /// One pass evaluates one model, Coulomb law and wind exposure: plants
+    /// that differ in anything but the payload mass and the friction
+    /// coefficients do not share lanes.
     #[test]
-    fn plants_apart_in_more_than_their_payload_do_not_share_lanes() {
+    fn plants_apart_in_more_than_payload_and_friction_do_not_share_lanes() {
         let boom = |f: fn(&mut BoomCrane3dParams)| {
             let mut p = BoomCrane3dParams::default();
             f(&mut p);
@@ -463,18 +495,22 @@ mod tests {
         };
         let base = boom(|_| {});
         let payload = boom(|p| p.payload_mass_kg = 4.0e3);
+        let mut rubbing = payload.clone();
+        rubbing.friction.viscous[0] = 0.5;
+        rubbing.friction.coulomb[2] = 40.0;
         assert!(Plant::lanes([&base, &base, &base, &base]).is_some());
         assert!(Plant::lanes([&base, &payload, &base, &payload]).is_some());
+        assert!(Plant::lanes([&base, &payload, &rubbing, &base]).is_some());
         let longer = boom(|p| p.boom_length_m = 22.0);
         let both = boom(|p| {
             p.payload_mass_kg = 4.0e3;
             p.tower_height_m = 11.0;
         });
-        let mut rubbing = base.clone();
-        rubbing.friction.viscous[0] = 0.5;
+        let mut other_law = rubbing.clone();
+        other_law.friction.coulomb_law = CoulombLaw::Sign;
         let mut exposed = base.clone();
         exposed.wind.payload_area_m2 = 3.0;
-        for other in [&longer, &both, &rubbing, &exposed] {
+        for other in [&longer, &both, &other_law, &exposed] {
             assert!(Plant::lanes([&base, &base, other, &base]).is_none());
             assert!(Plant::lanes([other, &base, &base, &base]).is_none());
         }

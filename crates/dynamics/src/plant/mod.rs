@@ -30,7 +30,7 @@ use nalgebra::{Const, Matrix3, SMatrix, SVector, Vector3, U1};
 use num_dual::{Dual64, DualNum, DualVec};
 
 use crate::error::{ParamError, StepError};
-use crate::forces::{CoulombLaw, Friction, WindComponent, WindDrag, WindLoad};
+use crate::forces::{CoulombLaw, Friction, FrictionCoefficient, WindComponent, WindDrag, WindLoad};
 use crate::model::{Bodies, CoordinateKind, CraneModel, VesselCoupling, MAX_ROTORS};
 use crate::path_jet::PathJet;
 use crate::real::Real;
@@ -476,25 +476,42 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         qd: &SVector<S, N>,
         include_coulomb: bool,
     ) -> SVector<S, N> {
+        self.friction_force_with(
+            qd,
+            include_coulomb,
+            &self.friction.viscous,
+            &self.friction.coulomb,
+        )
+    }
+
+    /// [`Self::friction_force`] with these coefficients: this plant's
+    /// (`f64`), or one set per lane ([`lanes::PlantLanes`]), with this
+    /// plant's Coulomb law. A lane whose Coulomb level is zero adds no
+    /// Coulomb term, as its own pass does.
+    fn friction_force_with<S: Real, C: FrictionCoefficient<S>>(
+        &self,
+        qd: &SVector<S, N>,
+        include_coulomb: bool,
+        viscous: &[C; N],
+        coulomb: &[C; N],
+    ) -> SVector<S, N> {
         SVector::from_fn(|i, _| {
             let v = qd[i];
-            let mut f = v * self.friction.viscous[i];
-            let p = self.friction.coulomb[i];
-            if include_coulomb && p != 0.0 {
-                f += match self.friction.coulomb_law {
-                    CoulombLaw::Sign => v.map_real(|r| {
-                        if r > 0.0 {
-                            p
-                        } else if r < 0.0 {
-                            -p
-                        } else {
-                            0.0
-                        }
-                    }),
-                    CoulombLaw::Tanh { velocity_scale } => (v / velocity_scale).tanh() * p,
-                };
+            let f = viscous[i].times(v);
+            if !include_coulomb {
+                return f;
             }
-            f
+            let p = coulomb[i];
+            S::choose(
+                p.nonzero(),
+                || {
+                    f + match self.friction.coulomb_law {
+                        CoulombLaw::Sign => p.signed_by(&v),
+                        CoulombLaw::Tanh { velocity_scale } => p.times((v / velocity_scale).tanh()),
+                    }
+                },
+                || f,
+            )
         })
     }
 
@@ -569,9 +586,21 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         ext: &External<S, N, Wind>,
         include_coulomb: bool,
     ) -> Option<SVector<S, N>> {
+        let friction = self.friction_force(qd, include_coulomb);
+        self.acceleration_given_friction(terms, q, u, ext, &friction)
+    }
+
+    /// [`Self::acceleration_from_terms`] once the friction is known too.
+    fn acceleration_given_friction<S: Real, Wind: WindComponent<S>>(
+        &self,
+        terms: &InertialTerms<S, N>,
+        q: &SVector<S, N>,
+        u: &[S],
+        ext: &External<S, N, Wind>,
+        friction: &SVector<S, N>,
+    ) -> Option<SVector<S, N>> {
         let tau = self.generalized_input(q, &ext.vessel[0], u);
-        let rhs = tau - terms.bias - self.friction_force(qd, include_coulomb)
-            + self.wind_force(terms, ext.wind_velocity_m_s)
+        let rhs = tau - terms.bias - friction + self.wind_force(terms, ext.wind_velocity_m_s)
             - ext.disturbance;
         solve_spd(&terms.mass_matrix, &rhs)
     }

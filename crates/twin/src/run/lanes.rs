@@ -1,7 +1,7 @@
-//! Stepping runs of one plant together (one model, friction and wind
-//! exposure; the payload mass may differ, and each run is in its own sea
-//! and wind), the plant's RK4 stages and the controllers' nominal pass
-//! over SIMD lanes.
+//! Stepping runs of one plant together (one model, Coulomb law and wind
+//! exposure; the payload mass and the friction coefficients may differ,
+//! and each run is in its own sea and wind), the plant's RK4 stages and
+//! the controllers' nominal pass over SIMD lanes.
 //!
 //! Each run still prepares its own step: its row, its references, its
 //! controller's sample ([`Stepper::begin`], [`Stepper::finish`]). When the
@@ -18,8 +18,9 @@
 //! The lanes are taken only when nothing in the step needs a run to
 //! decide alone. Any of these makes the group step its runs one at a time,
 //! from scratch, with nothing of the lane attempt kept: runs of different
-//! plants (model or parameters other than the payload mass: the pass
-//! evaluates one model, with the masses lane by lane); a run that
+//! plants (model or parameters other than the payload mass and the
+//! friction coefficients: the pass evaluates one model, with the masses
+//! and the friction lane by lane); a run that
 //! does not integrate this step (ended, faulted); runs of different steps;
 //! a stage that a run's own step would refuse (a state outside the model,
 //! a non-finite input or vessel, a singular mass matrix, a non-finite
@@ -288,9 +289,7 @@ where
             }),
         };
         let qdd = match terms {
-            Some(terms) => plant
-                .plant()
-                .acceleration_from_terms(&terms, q, qd, u, &ext, true),
+            Some(terms) => plant.acceleration_from_terms(&terms, q, qd, u, &ext, true),
             None => plant.acceleration_generic(q, qd, u, &ext, true),
         }?;
         qdd.iter()
@@ -497,24 +496,61 @@ mod tests {
         );
     }
 
-    /// Twins of one model but another friction: the lanes' pass evaluates
-    /// one model, friction and wind, so such a group steps one run at a
-    /// time (before af2b4cd it ran with the first run's plant).
+    /// Twins of one model but another boom, or another Coulomb law: the
+    /// lanes' pass evaluates one model, Coulomb law and wind exposure, so
+    /// such a group steps one run at a time (before af2b4cd it ran with
+    /// the first run's plant).
     #[test]
     fn runs_of_one_model_with_other_parameters_step_one_at_a_time() {
-        let scenarios = [
-            scenario(BENCH, |_| {}),
-            scenario(
-                BENCH,
-                |v| v["model"]["friction"] = serde_json::json!({ "viscous": [0.0, 0.0, 10.0, 0.0, 0.0], "coulomb": [0.0, 0.0, 0.0, 0.0, 0.0] }),
-            ),
-            scenario(BENCH, |_| {}),
-            scenario(BENCH, |_| {}),
+        let others: [fn(&mut serde_json::Value); 2] = [
+            |v| v["model"]["params"] = serde_json::json!({ "boom_length_m": 22.0 }),
+            |v| {
+                v["model"]["friction"] = serde_json::json!({
+                    "viscous": [0.0, 0.0, 10.0, 0.0, 0.0],
+                    "coulomb": [0.0, 0.0, 0.0, 0.0, 0.0],
+                    "coulomb_law": { "law": "sign" },
+                })
+            },
         ];
-        let (in_lanes, controls, _) = grouped_as_alone(scenarios, [0; LANES], 50);
-        assert_eq!((in_lanes, controls), (0, 0));
+        for other in others {
+            let scenarios = [
+                scenario(BENCH, |_| {}),
+                scenario(BENCH, other),
+                scenario(BENCH, |_| {}),
+                scenario(BENCH, |_| {}),
+            ];
+            let (in_lanes, controls, _) = grouped_as_alone(scenarios, [0; LANES], 50);
+            assert_eq!((in_lanes, controls), (0, 0));
+        }
         let alike = std::array::from_fn(|_| scenario(BENCH, |_| {}));
         assert_eq!(grouped_as_alone(alike, [0; LANES], 50).0, 50);
+    }
+
+    /// Twins of one crane, each with its own friction (identified crane by
+    /// crane), one without a Coulomb term, under either Coulomb law: one
+    /// pass over lanes, each lane with its own coefficients, every row the
+    /// run's own. Until session 22 such runs stepped one at a time.
+    #[test]
+    fn runs_with_their_own_friction_step_in_lanes() {
+        for law in [
+            serde_json::json!({ "law": "sign" }),
+            serde_json::json!({ "law": "tanh", "velocity_scale": 0.01 }),
+        ] {
+            let scenarios = std::array::from_fn(|k| {
+                let law = law.clone();
+                scenario(BENCH, move |v| {
+                    let kf = k as f64;
+                    let coulomb = if k == 2 { 0.0 } else { 200.0 + 100.0 * kf };
+                    v["model"]["friction"] = serde_json::json!({
+                        "viscous": [1.0e3 * kf, 0.0, 10.0 + 5.0 * kf, 0.5 * kf, 0.0],
+                        "coulomb": [coulomb, 0.0, 50.0 * kf, 0.0, 0.0],
+                        "coulomb_law": law,
+                    });
+                })
+            });
+            let (in_lanes, controls, _) = grouped_as_alone(scenarios, [0; LANES], 50);
+            assert_eq!((in_lanes, controls), (50, 50), "{law}");
+        }
     }
 
     /// Twins of one crane with four payloads (a fleet's cranes of one

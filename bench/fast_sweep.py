@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
 """A what-if sweep of fast simulations: the wall time of N simulations of
 the capacity bench's crane (the 6.3.2 2-SMC on the 3-D boom, 1 ms step and
-sample, record_every 20), each with its own payload (8-12 t), switching
-gain and gusty wind (NPD gusts, 6-14 m/s mean, its own direction and seed,
-on a 2 m^2 payload), run three ways in turn:
+sample, record_every 20), each with its own payload (8-12 t), hoist
+friction, switching gain and gusty wind (NPD gusts, 6-14 m/s mean, its own
+direction and seed, on a 2 m^2 payload), run three ways in turn:
 
 - `lanes`: one `cranetwin serve` (2 workers), the N posted to
   /api/v1/simulations with "pace": "fast"; its workers step runs of one
@@ -46,6 +46,8 @@ def sweep(n, seconds):
         f = k / max(n - 1, 1)
         s["model"]["params"] = {"payload_mass_kg": 8.0e3 + 4.0e3 * f}
         s["model"]["wind"] = {"payload_area_m2": 2.0}
+        s["model"]["friction"] = {"viscous": [0.0, 0.0, 20.0 * f, 0.0, 0.0],
+                                  "coulomb": [0.0, 0.0, 100.0 * f, 0.0, 0.0]}
         s["wind"] = {"mean_speed_m_s": 6.0 + 8.0 * f, "direction_rad": 0.4 * k,
                      "gust": {"kind": "npd"}, "components": 50, "seed": k}
         s["controller"]["law"]["eta"] = [25.0 + 10.0 * f, 30.0, 30.0]

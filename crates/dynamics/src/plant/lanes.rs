@@ -205,10 +205,10 @@ impl<M: CraneModel<N>, const N: usize, const W: usize> PlantLanes<M, N, W> {
 
 /// The pass over [`Lanes`](crate::lanes::Lanes) against the pass over
 /// `f64`, lane by lane, to the bit: every model, both Coulomb laws with
-/// each lane's own friction, both drag laws with each lane in its own wind, a moving and a still vessel,
-/// lanes on different sides of the pass's branches (a coordinate at rest,
-/// moving forwards and backwards; the air still relative to the payload in
-/// one lane only).
+/// each lane's own friction, both drag laws with each lane in its own
+/// wind, a moving and a still vessel, lanes on different sides of the
+/// pass's branches (a coordinate at rest, moving forwards and backwards;
+/// the air still relative to the payload in one lane only).
 #[cfg(test)]
 mod tests {
     use super::super::*;
@@ -299,7 +299,7 @@ mod tests {
                 }
                 p
             });
-            let group = Plant::lanes(plants.each_ref()).expect("plants apart in payload only");
+            let group = Plant::lanes(plants.each_ref()).expect("plants apart in payload and friction only");
             for vessel in vessels {
                 // Each lane in its own wind. On a still vessel, lane 0's
                 // payload is at rest in still air: the drag's zero-speed

@@ -299,7 +299,8 @@ mod tests {
                 }
                 p
             });
-            let group = Plant::lanes(plants.each_ref()).expect("plants apart in payload and friction only");
+            let group =
+                Plant::lanes(plants.each_ref()).expect("plants apart in payload and friction only");
             for vessel in vessels {
                 // Each lane in its own wind. On a still vessel, lane 0's
                 // payload is at rest in still air: the drag's zero-speed

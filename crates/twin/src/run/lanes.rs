@@ -20,13 +20,13 @@
 //! from scratch, with nothing of the lane attempt kept: runs of different
 //! plants (model or parameters other than the payload mass and the
 //! friction coefficients: the pass evaluates one model, with the masses
-//! and the friction lane by lane); a run that
-//! does not integrate this step (ended, faulted); runs of different steps;
-//! a stage that a run's own step would refuse (a state outside the model,
-//! a non-finite input or vessel, a singular mass matrix, a non-finite
-//! acceleration or state); lanes with a vessel
-//! angle at rest in some and not in others (the pass skips a still angle's
-//! terms only when it is still in every lane). The one-at-a-time step is
+//! and the friction lane by lane); a run that does not integrate this
+//! step (ended, faulted); runs of different steps; a stage that a run's
+//! own step would refuse (a state outside the model, a non-finite input
+//! or vessel, a singular mass matrix, a non-finite acceleration or
+//! state); lanes with a vessel angle at rest in some and not in others
+//! (the pass skips a still angle's terms only when it is still in every
+//! lane). The one-at-a-time step is
 //! then the run's ordinary step, with its ordinary errors. (The first
 //! stage takes the controllers' `M` and `h` when all four have them, and
 //! evaluates them for all four otherwise: the same bits either way.) The

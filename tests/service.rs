@@ -1921,7 +1921,8 @@ fn finished_trajectories(svc: &Service, runs: &[String], timeout: Duration) -> V
 }
 
 /// A sweep of fast simulations on one worker, one crane with another
-/// payload, switching gain and gusty wind each (a what-if over a fleet):
+/// payload (its mass and area), switching gain and gusty wind each (a
+/// what-if over a fleet):
 /// the worker steps them four at a time over SIMD lanes, as it does paced
 /// twins, each lane in its own wind, and every simulation stores the
 /// trajectory a service stepping each alone stores, byte for byte.
@@ -1937,7 +1938,7 @@ fn fast_simulations_stepped_in_lanes_store_what_they_store_alone() {
             s["duration_s"] = json!(20.0);
             s["reference"][0]["duration_s"] = json!(10.0);
             s["model"]["params"] = json!({"payload_mass_kg": 8.0e3 + 1.0e3 * k as f64});
-            s["model"]["wind"] = json!({"payload_area_m2": 2.0});
+            s["model"]["wind"] = json!({"payload_area_m2": 1.0 + 0.5 * k as f64});
             s["wind"] = json!({"mean_speed_m_s": 6.0 + 2.0 * k as f64, "direction_rad": 0.4 * k as f64,
                                "gust": {"kind": "npd"}, "components": 50, "seed": k});
             s["controller"]["law"]["eta"] = json!([25.0 + 2.0 * k as f64, 30.0, 30.0]);
@@ -1994,8 +1995,8 @@ fn fast_simulations_stepped_in_lanes_store_what_they_store_alone() {
 /// A mixed fleet on one worker, its twins started in turn: a gantry, a
 /// boom, a boom with a longer jib, a gantry, …, each boom of the first
 /// kind with its own payload and hoist friction. The worker keeps the
-/// runs of one plant (model and parameters, the payload mass and the
-/// friction coefficients aside) side by side, so that they form groups
+/// runs of one plant (model and parameters, the payload mass, the
+/// friction coefficients and the drag's factor aside) side by side, so that they form groups
 /// and step in lanes; a group of two plants would not.
 #[test]
 fn a_mixed_fleet_is_grouped_by_plant() {

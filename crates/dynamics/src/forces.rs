@@ -229,10 +229,7 @@ impl WindDrag {
     /// The drag force of a horizontal wind velocity (m/s), N, with the
     /// wind velocity alone (the payload at rest).
     pub fn force(&self, wind_velocity_m_s: [f64; 2]) -> [f64; 2] {
-        let [vx, vy] = wind_velocity_m_s;
-        let speed = (vx * vx + vy * vy).sqrt();
-        let k = self.factor() * speed;
-        [k * vx, k * vy]
+        drag_of(self.factor(), wind_velocity_m_s)
     }
 
     /// The 3-D drag force on a payload moving at `payload_velocity` (m/s,
@@ -246,13 +243,30 @@ impl WindDrag {
         wind_velocity_m_s: [Wind; 2],
         payload_velocity: &[S; 3],
     ) -> [S; 3] {
-        let factor = self.factor();
-        if factor == 0.0 {
+        self.force_on_with(
+            Wind::from(self.factor()),
+            wind_velocity_m_s,
+            payload_velocity,
+        )
+    }
+
+    /// [`Self::force_on`] with the factor `½ ρ c_d S_p` given: this drag's,
+    /// or over lanes each lane's own (payloads of their own area), with
+    /// this drag's law. A lane whose factor is zero feels no force, as its
+    /// own pass returns at once.
+    pub fn force_on_with<S: Real, Wind: WindComponent<S>>(
+        &self,
+        factor: Wind,
+        wind_velocity_m_s: [Wind; 2],
+        payload_velocity: &[S; 3],
+    ) -> [S; 3] {
+        let exposed = factor.nonzero();
+        if S::none(exposed) {
             return [S::zero(); 3];
         }
-        match self.air_velocity {
+        let force = match self.air_velocity {
             AirVelocity::Absolute => {
-                let [fx, fy] = Wind::absolute_force(self, wind_velocity_m_s);
+                let [fx, fy] = Wind::absolute_force(factor, wind_velocity_m_s);
                 [fx, fy, S::zero()]
             }
             AirVelocity::RelativeToPayload => {
@@ -265,9 +279,14 @@ impl WindDrag {
                 // |v| v is differentiable at 0 with zero derivative; sqrt
                 // is not, so do not form it there (lane by lane).
                 let still_air = speed2.test(|r| r == 0.0);
-                let k = S::choose(still_air, S::zero, || speed2.sqrt() * factor);
+                let k = S::choose(still_air, S::zero, || factor.scales(speed2.sqrt()));
                 v.map(|vi| S::choose(still_air, S::zero, || k * vi))
             }
+        };
+        if S::all(exposed) {
+            force
+        } else {
+            force.map(|f| S::blend(exposed, f, S::zero()))
         }
     }
 
@@ -290,17 +309,31 @@ impl WindDrag {
     }
 }
 
-/// A component of the horizontal wind velocity as the drag over a scalar
-/// `S` takes it: one `f64` for the whole pass, or, over
-/// [`Lanes`], one per lane, so that twins of one crane in different winds
-/// share a pass. Either way lane `k` takes the IEEE operations of its own
-/// `f64` pass, so its bits are its own.
-pub trait WindComponent<S>: Copy {
+/// [`WindDrag::force`] with the factor `½ ρ c_d S_p` given.
+fn drag_of(factor: f64, wind_velocity_m_s: [f64; 2]) -> [f64; 2] {
+    let [vx, vy] = wind_velocity_m_s;
+    let speed = (vx * vx + vy * vy).sqrt();
+    let k = factor * speed;
+    [k * vx, k * vy]
+}
+
+/// A component of the horizontal wind velocity, or the drag's factor, as
+/// the drag over a scalar `S` takes it: one `f64` for the whole pass, or,
+/// over [`Lanes`], one per lane, so that twins of one crane in different
+/// winds, and with payloads of their own area, share a pass. Either way
+/// lane `k` takes the IEEE operations of its own `f64` pass, so its bits
+/// are its own.
+pub trait WindComponent<S: Real>: Copy + From<f64> {
     /// `s + self`: the air's velocity relative to the payload, `s` the
     /// payload's velocity negated.
     fn added_to(self, s: S) -> S;
-    /// [`WindDrag::force`] of the wind `w`, as constants of `S`.
-    fn absolute_force(drag: &WindDrag, w: [Self; 2]) -> [S; 2];
+    /// `s · self`: a factor's product.
+    fn scales(self, s: S) -> S;
+    /// Where a factor is not zero, lane by lane.
+    fn nonzero(self) -> S::Mask;
+    /// [`WindDrag::force`] of the wind `w` with the factor `factor`, as
+    /// constants of `S`.
+    fn absolute_force(factor: Self, w: [Self; 2]) -> [S; 2];
 }
 
 impl<S: Real> WindComponent<S> for f64 {
@@ -309,8 +342,18 @@ impl<S: Real> WindComponent<S> for f64 {
         s + self
     }
 
-    fn absolute_force(drag: &WindDrag, w: [f64; 2]) -> [S; 2] {
-        drag.force(w).map(S::from)
+    #[inline(always)]
+    fn scales(self, s: S) -> S {
+        s * self
+    }
+
+    #[inline(always)]
+    fn nonzero(self) -> S::Mask {
+        S::zero().test(|_| self != 0.0)
+    }
+
+    fn absolute_force(factor: f64, w: [f64; 2]) -> [S; 2] {
+        drag_of(factor, w).map(S::from)
     }
 }
 
@@ -320,8 +363,19 @@ impl<const W: usize> WindComponent<Lanes<W>> for Lanes<W> {
         s + self
     }
 
-    fn absolute_force(drag: &WindDrag, w: [Lanes<W>; 2]) -> [Lanes<W>; 2] {
-        let per_lane: [[f64; 2]; W] = std::array::from_fn(|k| drag.force([w[0].0[k], w[1].0[k]]));
+    #[inline(always)]
+    fn scales(self, s: Lanes<W>) -> Lanes<W> {
+        s * self
+    }
+
+    #[inline(always)]
+    fn nonzero(self) -> [bool; W] {
+        self.test(|r| r != 0.0)
+    }
+
+    fn absolute_force(factor: Lanes<W>, w: [Lanes<W>; 2]) -> [Lanes<W>; 2] {
+        let per_lane: [[f64; 2]; W] =
+            std::array::from_fn(|k| drag_of(factor.0[k], [w[0].0[k], w[1].0[k]]));
         std::array::from_fn(|c| Lanes(std::array::from_fn(|k| per_lane[k][c])))
     }
 }
@@ -338,6 +392,47 @@ mod tests {
         assert!((f[0] - 0.5 * 1.225 * 1.05 * 12.0 * 5.14 * 5.14).abs() < 1e-9);
         assert!((f[0] - 204.0).abs() < 1.0, "{}", f[0]);
         assert_eq!(f[1], 0.0);
+    }
+
+    /// The drag over lanes, each lane with its own factor (one lane not
+    /// exposed), wind and payload velocity (one lane in still air), under
+    /// both laws: every component is its lane's own `f64` drag to the bit,
+    /// the sign of a zero included.
+    #[test]
+    fn a_drag_over_lanes_is_each_lanes_own_to_the_bit() {
+        let winds = [[4.0, -1.5], [-3.0, 2.0], [0.0, 0.0], [1.0, 1.0]];
+        let payload = [
+            [0.1, -0.2, 0.3],
+            [-0.5, 0.4, -0.1],
+            [0.0; 3],
+            [1.0, 1.0, 0.0],
+        ];
+        let lanes = |f: &dyn Fn(usize) -> f64| Lanes::<4>(std::array::from_fn(f));
+        for air_velocity in [AirVelocity::RelativeToPayload, AirVelocity::Absolute] {
+            let drag = WindDrag {
+                payload_area_m2: 2.0,
+                air_velocity,
+                ..WindDrag::default()
+            };
+            let factors = [drag.factor(), 0.0, 1.7, 2.0 * drag.factor()];
+            let got = drag.force_on_with(
+                lanes(&|k| factors[k]),
+                [lanes(&|k| winds[k][0]), lanes(&|k| winds[k][1])],
+                &std::array::from_fn(|c| lanes(&|k| payload[k][c])),
+            );
+            for k in 0..4 {
+                let want = drag.force_on_with(factors[k], winds[k], &payload[k]);
+                for c in 0..3 {
+                    assert_eq!(
+                        got[c].0[k].to_bits(),
+                        want[c].to_bits(),
+                        "{air_velocity:?} lane {k} component {c}: {} against {}",
+                        got[c].0[k],
+                        want[c]
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -12,7 +12,6 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::{External, GroundSwayJets, InertialTerms, Plant};
-use crate::forces::WindComponent;
 use crate::lanes::Lanes;
 use crate::model::{CraneModel, MAX_POINTS};
 
@@ -71,12 +70,12 @@ pub struct TermsAndSwayLanes<const N: usize, const W: usize> {
 }
 
 /// The plants of `W` twins as one plant over lanes: one model, Coulomb
-/// law and wind exposure, and lane by lane the point masses and the
-/// friction coefficients. A fleet's cranes of one type carry different
-/// payloads, a transfer may pick one up or set it down, and each crane's
-/// friction is identified on its own: plants that differ in their payload
-/// mass and friction coefficients alone still share a pass, each lane
-/// with its own ([`Plant::lanes`]). The wind itself is the environment's,
+/// law and drag law, and lane by lane the point masses, the friction
+/// coefficients and the drag's factor `½ ρ c_d S_p`. A fleet's cranes of
+/// one type carry different payloads (of their own mass and area), a
+/// transfer may pick one up or set it down, and each crane's friction is
+/// identified on its own: plants that differ in these alone still share a
+/// pass, each lane with its own ([`Plant::lanes`]). The wind itself is the environment's,
 /// and may be each lane's own ([`Self::acceleration_generic`]).
 #[derive(Debug, Clone)]
 pub struct PlantLanes<M, const N: usize, const W: usize> {
@@ -84,12 +83,14 @@ pub struct PlantLanes<M, const N: usize, const W: usize> {
     masses: [Lanes<W>; MAX_POINTS],
     viscous: [Lanes<W>; N],
     coulomb: [Lanes<W>; N],
+    drag_factor: Lanes<W>,
 }
 
 impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     /// `W` plants as one over lanes, or `None` unless they are one plant
-    /// but for the payload mass and the friction coefficients (the pass
-    /// evaluates one model, Coulomb law and wind exposure; [`PlantLanes`]).
+    /// but for the payload mass, the friction coefficients and the drag's
+    /// factor (the pass evaluates one model, Coulomb law and drag law;
+    /// [`PlantLanes`]).
     pub fn lanes<const W: usize>(plants: [&Plant<M, N>; W]) -> Option<PlantLanes<M, N, W>> {
         let first = plants[0];
         if !plants[1..].iter().all(|p| first.shares_lanes_with(p)) {
@@ -104,12 +105,15 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
             masses: std::array::from_fn(|i| Lanes(std::array::from_fn(|k| per_twin[k][i]))),
             viscous: lanes_of(|p| &p.friction.viscous),
             coulomb: lanes_of(|p| &p.friction.coulomb),
+            drag_factor: Lanes(std::array::from_fn(|k| plants[k].wind.factor())),
         })
     }
 
     /// Whether `other` is this plant, or this plant with another payload
-    /// mass or other friction coefficients (the Coulomb law the same):
-    /// whether the two may share a pass over lanes ([`Plant::lanes`]).
+    /// mass, other friction coefficients or another air density, drag
+    /// coefficient or payload area (the Coulomb law and the drag law the
+    /// same): whether the two may share a pass over lanes
+    /// ([`Plant::lanes`]).
     pub fn shares_lanes_with(&self, other: &Self) -> bool {
         if other == self {
             return true;
@@ -117,6 +121,9 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         let mut other = other.clone();
         other.friction.viscous = self.friction.viscous;
         other.friction.coulomb = self.friction.coulomb;
+        other.wind.air_density_kg_m3 = self.wind.air_density_kg_m3;
+        other.wind.drag_coefficient = self.wind.drag_coefficient;
+        other.wind.payload_area_m2 = self.wind.payload_area_m2;
         other
             .model
             .set_payload_mass(self.model.payload_mass())
@@ -126,8 +133,8 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
 }
 
 impl<M: CraneModel<N>, const N: usize, const W: usize> PlantLanes<M, N, W> {
-    /// The first twin's plant: the model, Coulomb law and wind exposure
-    /// of all `W`.
+    /// The first twin's plant: the model, Coulomb law and drag law of all
+    /// `W`.
     pub fn plant(&self) -> &Plant<M, N> {
         &self.plant
     }
@@ -170,14 +177,14 @@ impl<M: CraneModel<N>, const N: usize, const W: usize> PlantLanes<M, N, W> {
         }
     }
 
-    /// [`Plant::acceleration_generic`] of the `W` twins, in one wind or
-    /// each in its own.
-    pub fn acceleration_generic<Wind: WindComponent<Lanes<W>>>(
+    /// [`Plant::acceleration_generic`] of the `W` twins, each in its own
+    /// wind.
+    pub fn acceleration_generic(
         &self,
         q: &SVector<Lanes<W>, N>,
         qd: &SVector<Lanes<W>, N>,
         u: &[Lanes<W>],
-        ext: &External<Lanes<W>, N, Wind>,
+        ext: &External<Lanes<W>, N, Lanes<W>>,
         include_coulomb: bool,
     ) -> Option<SVector<Lanes<W>, N>> {
         let terms = self.inertial_terms(q, qd, &ext.vessel);
@@ -185,21 +192,22 @@ impl<M: CraneModel<N>, const N: usize, const W: usize> PlantLanes<M, N, W> {
     }
 
     /// [`Plant::acceleration_from_terms`] of the `W` twins, each lane
-    /// with its own friction. Past `M` and `h` no mass enters.
-    pub fn acceleration_from_terms<Wind: WindComponent<Lanes<W>>>(
+    /// with its own friction and drag factor, in its own wind. Past `M`
+    /// and `h` no mass enters.
+    pub fn acceleration_from_terms(
         &self,
         terms: &InertialTerms<Lanes<W>, N>,
         q: &SVector<Lanes<W>, N>,
         qd: &SVector<Lanes<W>, N>,
         u: &[Lanes<W>],
-        ext: &External<Lanes<W>, N, Wind>,
+        ext: &External<Lanes<W>, N, Lanes<W>>,
         include_coulomb: bool,
     ) -> Option<SVector<Lanes<W>, N>> {
         let friction =
             self.plant
                 .friction_force_with(qd, include_coulomb, &self.viscous, &self.coulomb);
         self.plant
-            .acceleration_given_friction(terms, q, u, ext, &friction)
+            .acceleration_given_forces(terms, q, u, ext, &friction, self.drag_factor)
     }
 }
 
@@ -286,9 +294,9 @@ mod tests {
                 ..WindDrag::default()
             };
             let plant = Plant::with_forces(model.clone(), friction, wind).unwrap();
-            // Each lane its own payload and friction (lane 0 without a
-            // Coulomb term, beside lanes with one): the group's pass takes
-            // the masses and the coefficients lane by lane.
+            // Each lane its own payload, friction and wind exposure (lane 0
+            // without a Coulomb term, beside lanes with one): the group's
+            // pass takes the masses and the coefficients lane by lane.
             let plants: [Plant<M, N>; W] = std::array::from_fn(|k| {
                 let mut p = plant.clone();
                 let kg = plant.model.payload_mass() * (1.0 + 0.25 * k as f64);
@@ -297,10 +305,18 @@ mod tests {
                     p.friction.viscous[i] = 0.3 * (1.0 + 0.2 * k as f64) + 0.05 * i as f64;
                     p.friction.coulomb[i] = 0.7 * k as f64 * (1.0 + 0.1 * i as f64);
                 }
+                // Payloads of their own area and drag, the last one not
+                // exposed (beside lanes that are).
+                p.wind.payload_area_m2 = if k == W - 1 {
+                    0.0
+                } else {
+                    2.0 + 0.5 * k as f64
+                };
+                p.wind.drag_coefficient = 1.05 + 0.1 * k as f64;
                 p
             });
-            let group =
-                Plant::lanes(plants.each_ref()).expect("plants apart in payload and friction only");
+            let group = Plant::lanes(plants.each_ref())
+                .expect("plants apart in payload, friction and exposure only");
             for vessel in vessels {
                 // Each lane in its own wind. On a still vessel, lane 0's
                 // payload is at rest in still air: the drag's zero-speed
@@ -484,11 +500,11 @@ mod tests {
         }
     }
 
-    /// One pass evaluates one model, Coulomb law and wind exposure: plants
-    /// that differ in anything but the payload mass and the friction
-    /// coefficients do not share lanes.
+    /// One pass evaluates one model, Coulomb law and drag law: plants that
+    /// differ in anything but the payload mass, the friction coefficients
+    /// and the drag's factor do not share lanes.
     #[test]
-    fn plants_apart_in_more_than_payload_and_friction_do_not_share_lanes() {
+    fn plants_apart_in_more_than_payload_friction_and_exposure_do_not_share_lanes() {
         let boom = |f: fn(&mut BoomCrane3dParams)| {
             let mut p = BoomCrane3dParams::default();
             f(&mut p);
@@ -507,11 +523,17 @@ mod tests {
             p.payload_mass_kg = 4.0e3;
             p.tower_height_m = 11.0;
         });
+        let mut exposed = rubbing.clone();
+        exposed.wind.payload_area_m2 = 3.0;
+        exposed.wind.drag_coefficient = 1.2;
+        assert!(Plant::lanes([&base, &exposed, &payload, &rubbing]).is_some());
         let mut other_law = rubbing.clone();
         other_law.friction.coulomb_law = CoulombLaw::Sign;
-        let mut exposed = base.clone();
-        exposed.wind.payload_area_m2 = 3.0;
-        for other in [&longer, &both, &other_law, &exposed] {
+        let mut sway_only = exposed.clone();
+        sway_only.wind.load = WindLoad::SwayOnly;
+        let mut absolute = exposed.clone();
+        absolute.wind.air_velocity = AirVelocity::Absolute;
+        for other in [&longer, &both, &other_law, &sway_only, &absolute] {
             assert!(Plant::lanes([&base, &base, other, &base]).is_none());
             assert!(Plant::lanes([other, &base, &base, &base]).is_none());
         }

@@ -522,9 +522,20 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         terms: &InertialTerms<S, N>,
         wind_velocity_m_s: [Wind; 2],
     ) -> SVector<S, N> {
+        self.wind_force_with(terms, Wind::from(self.wind.factor()), wind_velocity_m_s)
+    }
+
+    /// [`Self::wind_force`] with the drag's factor given: this plant's, or
+    /// one per lane ([`lanes::PlantLanes`]).
+    fn wind_force_with<S: Real, Wind: WindComponent<S>>(
+        &self,
+        terms: &InertialTerms<S, N>,
+        factor: Wind,
+        wind_velocity_m_s: [Wind; 2],
+    ) -> SVector<S, N> {
         let f = self
             .wind
-            .force_on(wind_velocity_m_s, &terms.payload_velocity);
+            .force_on_with(factor, wind_velocity_m_s, &terms.payload_velocity);
         let payload_jacobian = &terms.payload_jacobian;
         SVector::from_fn(|i, _| {
             let keep = match self.wind.load {
@@ -587,20 +598,24 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
         include_coulomb: bool,
     ) -> Option<SVector<S, N>> {
         let friction = self.friction_force(qd, include_coulomb);
-        self.acceleration_given_friction(terms, q, u, ext, &friction)
+        let drag_factor = Wind::from(self.wind.factor());
+        self.acceleration_given_forces(terms, q, u, ext, &friction, drag_factor)
     }
 
-    /// [`Self::acceleration_from_terms`] once the friction is known too.
-    fn acceleration_given_friction<S: Real, Wind: WindComponent<S>>(
+    /// [`Self::acceleration_from_terms`] once the friction and the drag's
+    /// factor are known too (this plant's, or each lane's).
+    fn acceleration_given_forces<S: Real, Wind: WindComponent<S>>(
         &self,
         terms: &InertialTerms<S, N>,
         q: &SVector<S, N>,
         u: &[S],
         ext: &External<S, N, Wind>,
         friction: &SVector<S, N>,
+        drag_factor: Wind,
     ) -> Option<SVector<S, N>> {
         let tau = self.generalized_input(q, &ext.vessel[0], u);
-        let rhs = tau - terms.bias - friction + self.wind_force(terms, ext.wind_velocity_m_s)
+        let rhs = tau - terms.bias - friction
+            + self.wind_force_with(terms, drag_factor, ext.wind_velocity_m_s)
             - ext.disturbance;
         solve_spd(&terms.mass_matrix, &rhs)
     }

@@ -1,7 +1,7 @@
-//! Stepping runs of one plant together (one model, Coulomb law and wind
-//! exposure; the payload mass and the friction coefficients may differ,
-//! and each run is in its own sea and wind), the plant's RK4 stages and
-//! the controllers' nominal pass over SIMD lanes.
+//! Stepping runs of one plant together (one model, Coulomb law and drag
+//! law; the payload mass, the friction coefficients and the drag's factor
+//! may differ, and each run is in its own sea and wind), the plant's RK4
+//! stages and the controllers' nominal pass over SIMD lanes.
 //!
 //! Each run still prepares its own step: its row, its references, its
 //! controller's sample ([`Stepper::begin`], [`Stepper::finish`]). When the
@@ -18,9 +18,9 @@
 //! The lanes are taken only when nothing in the step needs a run to
 //! decide alone. Any of these makes the group step its runs one at a time,
 //! from scratch, with nothing of the lane attempt kept: runs of different
-//! plants (model or parameters other than the payload mass and the
-//! friction coefficients: the pass evaluates one model, with the masses
-//! and the friction lane by lane); a run that does not integrate this
+//! plants (model or parameters other than the payload mass, the friction
+//! coefficients and the drag's factor: the pass evaluates one model, with
+//! those lane by lane); a run that does not integrate this
 //! step (ended, faulted); runs of different steps; a stage that a run's
 //! own step would refuse (a state outside the model, a non-finite input
 //! or vessel, a singular mass matrix, a non-finite acceleration or
@@ -497,7 +497,7 @@ mod tests {
     }
 
     /// Twins of one model but another boom, or another Coulomb law: the
-    /// lanes' pass evaluates one model, Coulomb law and wind exposure, so
+    /// lanes' pass evaluates one model, Coulomb law and drag law, so
     /// such a group steps one run at a time (before af2b4cd it ran with
     /// the first run's plant).
     #[test]
@@ -572,15 +572,24 @@ mod tests {
         assert_eq!((in_lanes, controls), (50, 50));
     }
 
-    /// Twins of one crane exposed to wind, each in its own gusty wind
-    /// (another mean speed, direction and seed: cranes on other vessels):
-    /// one pass over lanes, each lane's drag from its own wind, every row
-    /// the run's own. Until session 22 such runs stepped one at a time.
+    /// Twins of one crane, each in its own gusty wind (another mean speed,
+    /// direction and seed: cranes on other vessels) and with a payload of
+    /// its own area and drag, the last one not exposed: one pass over
+    /// lanes, each lane's drag from its own wind and factor, every row the
+    /// run's own. Until session 22 such runs stepped one at a time.
     #[test]
     fn runs_in_their_own_winds_step_in_lanes() {
         let scenarios = std::array::from_fn(|k| {
             scenario(BENCH, |v| {
-                v["model"]["wind"] = serde_json::json!({ "payload_area_m2": 2.0 });
+                let area = if k == LANES - 1 {
+                    0.0
+                } else {
+                    2.0 + 0.5 * k as f64
+                };
+                v["model"]["wind"] = serde_json::json!({
+                    "payload_area_m2": area,
+                    "drag_coefficient": 1.05 + 0.1 * k as f64,
+                });
                 v["wind"] = serde_json::json!({
                     "mean_speed_m_s": 8.0 + 2.0 * k as f64,
                     "direction_rad": 0.5 * k as f64,

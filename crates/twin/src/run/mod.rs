@@ -342,7 +342,8 @@ pub trait TwinStepper: Send {
     /// The run as `Any`, for [`step_lanes`] to find runs of one model.
     fn as_any_mut(&mut self) -> &mut dyn std::any::Any;
     /// Whether `other` steps the same plant, model and parameters, now,
-    /// but for the payload mass and the friction coefficients: only such
+    /// but for the payload mass, the friction coefficients and the drag's
+    /// factor (`½ ρ c_d S_p`): only such
     /// runs step together in lanes
     /// ([`step_lanes`]; `Plant::shares_lanes_with`), so an owner keeps them side by
     /// side.

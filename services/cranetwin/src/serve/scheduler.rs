@@ -522,7 +522,8 @@ fn signed_secs(a: Instant, b: Instant) -> f64 {
 }
 
 /// Takes a new run in after the last run of its plant (model and
-/// parameters, the payload mass and the friction coefficients aside:
+/// parameters, the payload mass, friction coefficients and drag factor
+/// aside:
 /// `TwinStepper::shares_lanes_with`),
 /// step and pace, so that such runs sit side by side and
 /// four consecutive runs form a group ([`groupable`]) in a mixed fleet

@@ -64,7 +64,7 @@ pub async fn metrics(State(state): State<AppStateRef>) -> impl IntoResponse {
         "cranetwin_steps_total {}",
         st.steps.load(Ordering::Relaxed)
     );
-    let _ = writeln!(w, "# HELP cranetwin_lane_steps_total Of the physics steps, those whose plant stages ran over SIMD lanes together with those of three other runs of the same plant (the payload mass and the friction coefficients aside).
+    let _ = writeln!(w, "# HELP cranetwin_lane_steps_total Of the physics steps, those whose plant stages ran over SIMD lanes together with those of three other runs of the same plant (the payload mass, the friction coefficients and the payload's wind exposure aside).
 # TYPE cranetwin_lane_steps_total counter");
     let _ = writeln!(
         w,

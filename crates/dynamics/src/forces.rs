@@ -103,54 +103,6 @@ fn signed_level(v: f64, p: f64) -> f64 {
     }
 }
 
-/// A friction coefficient as the friction over a scalar `S` takes it: one
-/// `f64` for the whole pass, or, over [`Lanes`], one per lane, so that
-/// cranes of one type with their own friction share a pass. Either way
-/// lane `k` takes the IEEE operations and branches of its own `f64` pass.
-pub trait FrictionCoefficient<S: Real>: Copy {
-    /// `v · self`.
-    fn times(self, v: S) -> S;
-    /// Where the coefficient is not zero (the force is then added), lane
-    /// by lane.
-    fn nonzero(self) -> S::Mask;
-    /// `self · sign(v)` as a constant of `S` ([`CoulombLaw::Sign`]).
-    fn signed_by(self, v: &S) -> S;
-}
-
-impl<S: Real> FrictionCoefficient<S> for f64 {
-    #[inline(always)]
-    fn times(self, v: S) -> S {
-        v * self
-    }
-
-    #[inline(always)]
-    fn nonzero(self) -> S::Mask {
-        S::zero().test(|_| self != 0.0)
-    }
-
-    #[inline(always)]
-    fn signed_by(self, v: &S) -> S {
-        v.map_real(|r| signed_level(r, self))
-    }
-}
-
-impl<const W: usize> FrictionCoefficient<Lanes<W>> for Lanes<W> {
-    #[inline(always)]
-    fn times(self, v: Lanes<W>) -> Lanes<W> {
-        v * self
-    }
-
-    #[inline(always)]
-    fn nonzero(self) -> [bool; W] {
-        self.test(|p| p != 0.0)
-    }
-
-    #[inline(always)]
-    fn signed_by(self, v: &Lanes<W>) -> Lanes<W> {
-        Lanes(std::array::from_fn(|k| signed_level(v.0[k], self.0[k])))
-    }
-}
-
 /// Which generalised coordinates the wind force reaches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -237,8 +189,8 @@ impl WindDrag {
     /// linearisation sees the aerodynamic damping). With
     /// [`AirVelocity::Absolute`] the payload's velocity is ignored and the
     /// force is horizontal, as in (3.10). The wind is one `f64` pair, or
-    /// one pair per lane ([`WindComponent`]).
-    pub fn force_on<S: Real, Wind: WindComponent<S>>(
+    /// one pair per lane ([`PerLane`]).
+    pub fn force_on<S: Real, Wind: PerLane<S>>(
         &self,
         wind_velocity_m_s: [Wind; 2],
         payload_velocity: &[S; 3],
@@ -254,7 +206,7 @@ impl WindDrag {
     /// or over lanes each lane's own (payloads of their own area), with
     /// this drag's law. A lane whose factor is zero feels no force, as its
     /// own pass returns at once.
-    pub fn force_on_with<S: Real, Wind: WindComponent<S>>(
+    pub fn force_on_with<S: Real, Wind: PerLane<S>>(
         &self,
         factor: Wind,
         wind_velocity_m_s: [Wind; 2],
@@ -266,7 +218,7 @@ impl WindDrag {
         }
         let force = match self.air_velocity {
             AirVelocity::Absolute => {
-                let [fx, fy] = Wind::absolute_force(factor, wind_velocity_m_s);
+                let [fx, fy] = Wind::absolute_drag(factor, wind_velocity_m_s);
                 [fx, fy, S::zero()]
             }
             AirVelocity::RelativeToPayload => {
@@ -279,7 +231,7 @@ impl WindDrag {
                 // |v| v is differentiable at 0 with zero derivative; sqrt
                 // is not, so do not form it there (lane by lane).
                 let still_air = speed2.test(|r| r == 0.0);
-                let k = S::choose(still_air, S::zero, || factor.scales(speed2.sqrt()));
+                let k = S::choose(still_air, S::zero, || factor.times(speed2.sqrt()));
                 v.map(|vi| S::choose(still_air, S::zero, || k * vi))
             }
         };
@@ -317,33 +269,36 @@ fn drag_of(factor: f64, wind_velocity_m_s: [f64; 2]) -> [f64; 2] {
     [k * vx, k * vy]
 }
 
-/// A component of the horizontal wind velocity, or the drag's factor, as
-/// the drag over a scalar `S` takes it: one `f64` for the whole pass, or,
-/// over [`Lanes`], one per lane, so that twins of one crane in different
-/// winds, and with payloads of their own area, share a pass. Either way
-/// lane `k` takes the IEEE operations of its own `f64` pass, so its bits
-/// are its own.
-pub trait WindComponent<S: Real>: Copy + From<f64> {
+/// A number the forces over a scalar `S` take as one `f64` for the whole
+/// pass, or, over [`Lanes`], as one per lane: a wind velocity component,
+/// a friction coefficient, the drag's factor. Twins of one crane in their
+/// own winds, with their own friction and payloads of their own area then
+/// share a pass. Either way lane `k` takes the IEEE operations and
+/// branches of its own `f64` pass, so its bits are its own.
+pub trait PerLane<S: Real>: Copy + From<f64> {
     /// `s + self`: the air's velocity relative to the payload, `s` the
     /// payload's velocity negated.
     fn added_to(self, s: S) -> S;
-    /// `s · self`: a factor's product.
-    fn scales(self, s: S) -> S;
-    /// Where a factor is not zero, lane by lane.
+    /// `s · self`: a coefficient's or a factor's product.
+    fn times(self, s: S) -> S;
+    /// Where the number is not zero (the force is then formed), lane by
+    /// lane.
     fn nonzero(self) -> S::Mask;
+    /// `self · sign(v)` as a constant of `S` ([`CoulombLaw::Sign`]).
+    fn signed_by(self, v: &S) -> S;
     /// [`WindDrag::force`] of the wind `w` with the factor `factor`, as
     /// constants of `S`.
-    fn absolute_force(factor: Self, w: [Self; 2]) -> [S; 2];
+    fn absolute_drag(factor: Self, w: [Self; 2]) -> [S; 2];
 }
 
-impl<S: Real> WindComponent<S> for f64 {
+impl<S: Real> PerLane<S> for f64 {
     #[inline(always)]
     fn added_to(self, s: S) -> S {
         s + self
     }
 
     #[inline(always)]
-    fn scales(self, s: S) -> S {
+    fn times(self, s: S) -> S {
         s * self
     }
 
@@ -352,19 +307,24 @@ impl<S: Real> WindComponent<S> for f64 {
         S::zero().test(|_| self != 0.0)
     }
 
-    fn absolute_force(factor: f64, w: [f64; 2]) -> [S; 2] {
+    #[inline(always)]
+    fn signed_by(self, v: &S) -> S {
+        v.map_real(|r| signed_level(r, self))
+    }
+
+    fn absolute_drag(factor: f64, w: [f64; 2]) -> [S; 2] {
         drag_of(factor, w).map(S::from)
     }
 }
 
-impl<const W: usize> WindComponent<Lanes<W>> for Lanes<W> {
+impl<const W: usize> PerLane<Lanes<W>> for Lanes<W> {
     #[inline(always)]
     fn added_to(self, s: Lanes<W>) -> Lanes<W> {
         s + self
     }
 
     #[inline(always)]
-    fn scales(self, s: Lanes<W>) -> Lanes<W> {
+    fn times(self, s: Lanes<W>) -> Lanes<W> {
         s * self
     }
 
@@ -373,7 +333,12 @@ impl<const W: usize> WindComponent<Lanes<W>> for Lanes<W> {
         self.test(|r| r != 0.0)
     }
 
-    fn absolute_force(factor: Lanes<W>, w: [Lanes<W>; 2]) -> [Lanes<W>; 2] {
+    #[inline(always)]
+    fn signed_by(self, v: &Lanes<W>) -> Lanes<W> {
+        Lanes(std::array::from_fn(|k| signed_level(v.0[k], self.0[k])))
+    }
+
+    fn absolute_drag(factor: Lanes<W>, w: [Lanes<W>; 2]) -> [Lanes<W>; 2] {
         let per_lane: [[f64; 2]; W] =
             std::array::from_fn(|k| drag_of(factor.0[k], [w[0].0[k], w[1].0[k]]));
         std::array::from_fn(|c| Lanes(std::array::from_fn(|k| per_lane[k][c])))

@@ -30,7 +30,7 @@ use nalgebra::{Const, Matrix3, SMatrix, SVector, Vector3, U1};
 use num_dual::{Dual64, DualNum, DualVec};
 
 use crate::error::{ParamError, StepError};
-use crate::forces::{CoulombLaw, Friction, FrictionCoefficient, WindComponent, WindDrag, WindLoad};
+use crate::forces::{CoulombLaw, Friction, PerLane, WindDrag, WindLoad};
 use crate::model::{Bodies, CoordinateKind, CraneModel, VesselCoupling, MAX_ROTORS};
 use crate::path_jet::PathJet;
 use crate::real::Real;
@@ -70,7 +70,7 @@ impl<const N: usize> Environment<N> {
 /// The environment over a generic scalar: vessel `[pose, rate,
 /// acceleration]` (order of [`crate::vessel::Pose6::to_array`]),
 /// disturbance, and the horizontal wind: one `f64` pair, or over lanes
-/// one pair per lane ([`crate::forces::WindComponent`]).
+/// one pair per lane ([`crate::forces::PerLane`]).
 #[derive(Debug, Clone, Copy)]
 pub struct External<S, const N: usize, Wind = f64> {
     pub vessel: [[S; 6]; 3],
@@ -488,7 +488,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     /// (`f64`), or one set per lane ([`lanes::PlantLanes`]), with this
     /// plant's Coulomb law. A lane whose Coulomb level is zero adds no
     /// Coulomb term, as its own pass does.
-    fn friction_force_with<S: Real, C: FrictionCoefficient<S>>(
+    fn friction_force_with<S: Real, C: PerLane<S>>(
         &self,
         qd: &SVector<S, N>,
         include_coulomb: bool,
@@ -517,7 +517,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
 
     /// Generalised force of the wind on the payload, `J_pᵀ F`, from the
     /// payload's Jacobian and velocity in `terms`.
-    pub fn wind_force<S: Real, Wind: WindComponent<S>>(
+    pub fn wind_force<S: Real, Wind: PerLane<S>>(
         &self,
         terms: &InertialTerms<S, N>,
         wind_velocity_m_s: [Wind; 2],
@@ -527,7 +527,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
 
     /// [`Self::wind_force`] with the drag's factor given: this plant's, or
     /// one per lane ([`lanes::PlantLanes`]).
-    fn wind_force_with<S: Real, Wind: WindComponent<S>>(
+    fn wind_force_with<S: Real, Wind: PerLane<S>>(
         &self,
         terms: &InertialTerms<S, N>,
         factor: Wind,
@@ -575,7 +575,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
 
     /// `q̈` over a generic scalar: `M⁻¹ (τ(u) − h − d)`. `None` if `M` is
     /// not positive definite.
-    pub fn acceleration_generic<S: Real, Wind: WindComponent<S>>(
+    pub fn acceleration_generic<S: Real, Wind: PerLane<S>>(
         &self,
         q: &SVector<S, N>,
         qd: &SVector<S, N>,
@@ -588,7 +588,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
     }
 
     /// The rest of [`Self::acceleration_generic`] once `M` and `h` are known.
-    pub fn acceleration_from_terms<S: Real, Wind: WindComponent<S>>(
+    pub fn acceleration_from_terms<S: Real, Wind: PerLane<S>>(
         &self,
         terms: &InertialTerms<S, N>,
         q: &SVector<S, N>,
@@ -604,7 +604,7 @@ impl<M: CraneModel<N>, const N: usize> Plant<M, N> {
 
     /// [`Self::acceleration_from_terms`] once the friction and the drag's
     /// factor are known too (this plant's, or each lane's).
-    fn acceleration_given_forces<S: Real, Wind: WindComponent<S>>(
+    fn acceleration_given_forces<S: Real, Wind: PerLane<S>>(
         &self,
         terms: &InertialTerms<S, N>,
         q: &SVector<S, N>,

@@ -228,11 +228,13 @@ mod tests {
 
     const W: usize = 4;
 
-    fn gather<const N: usize>(per_lane: &[SVector<f64, N>; W]) -> SVector<Lanes<W>, N> {
+    fn gather<const N: usize, const X: usize>(
+        per_lane: &[SVector<f64, N>; X],
+    ) -> SVector<Lanes<X>, N> {
         crate::lanes::gather(per_lane.each_ref())
     }
 
-    fn same_bits(what: &str, lanes: Lanes<W>, k: usize, want: f64) {
+    fn same_bits<const X: usize>(what: &str, lanes: Lanes<X>, k: usize, want: f64) {
         assert_eq!(
             lanes.0[k].to_bits(),
             want.to_bits(),
@@ -241,7 +243,11 @@ mod tests {
         );
     }
 
-    fn check<M: Exercise<N>, const N: usize>(model: M) {
+    /// Every lane of a `WIDTH`-lane pass against its own `f64` pass. Four
+    /// lanes take AVX's packed instructions and two SSE2's; three take the
+    /// lane-by-lane loop, which is what every width runs on a build
+    /// without those (another architecture, an x86-64 build below AVX).
+    fn check<M: Exercise<N>, const N: usize, const WIDTH: usize>(model: M) {
         let moving = [
             [0.0, 0.0, 0.3, 0.02, -0.015, 0.01],
             [0.0, 0.0, 0.2, -0.01, 0.02, 0.004],
@@ -257,10 +263,10 @@ mod tests {
         let m = M::ACTUATORS.len();
         // Lane 0 at rest, lane 1 moving forwards, lane 2 backwards, lane 3
         // mixed; positions apart by a few hundredths.
-        let q: [SVector<f64, N>; W] = std::array::from_fn(|k| {
+        let q: [SVector<f64, N>; WIDTH] = std::array::from_fn(|k| {
             base.q + SVector::from_fn(|i, _| 0.01 * (k as f64) * (1.0 + i as f64).sin())
         });
-        let qd: [SVector<f64, N>; W] = std::array::from_fn(|k| {
+        let qd: [SVector<f64, N>; WIDTH] = std::array::from_fn(|k| {
             SVector::from_fn(|i, _| match k {
                 0 => 0.0,
                 1 => 0.05 + 0.01 * i as f64,
@@ -268,12 +274,12 @@ mod tests {
                 _ => 0.03 * if i % 2 == 0 { 1.0 } else { -1.0 },
             })
         });
-        let u: [Vec<f64>; W] = std::array::from_fn(|k| {
+        let u: [Vec<f64>; WIDTH] = std::array::from_fn(|k| {
             (0..m)
                 .map(|j| 10.0 * (k + 1) as f64 - 3.0 * j as f64)
                 .collect()
         });
-        let d: [SVector<f64, N>; W] =
+        let d: [SVector<f64, N>; WIDTH] =
             std::array::from_fn(|k| SVector::from_fn(|i, _| 0.1 * (k as f64 - i as f64)));
         let laws = [
             CoulombLaw::Sign,
@@ -297,7 +303,7 @@ mod tests {
             // Each lane its own payload, friction and wind exposure (lane 0
             // without a Coulomb term, beside lanes with one): the group's
             // pass takes the masses and the coefficients lane by lane.
-            let plants: [Plant<M, N>; W] = std::array::from_fn(|k| {
+            let plants: [Plant<M, N>; WIDTH] = std::array::from_fn(|k| {
                 let mut p = plant.clone();
                 let kg = plant.model.payload_mass() * (1.0 + 0.25 * k as f64);
                 p.model.set_payload_mass(kg).unwrap();
@@ -307,7 +313,7 @@ mod tests {
                 }
                 // Payloads of their own area and drag, the last one not
                 // exposed (beside lanes that are).
-                p.wind.payload_area_m2 = if k == W - 1 {
+                p.wind.payload_area_m2 = if k == WIDTH - 1 {
                     0.0
                 } else {
                     2.0 + 0.5 * k as f64
@@ -322,7 +328,7 @@ mod tests {
                 // payload is at rest in still air: the drag's zero-speed
                 // branch, beside lanes in moving air.
                 let still = vessel.iter().flatten().all(|x| *x == 0.0);
-                let winds: [[f64; 2]; W] = std::array::from_fn(|k| {
+                let winds: [[f64; 2]; WIDTH] = std::array::from_fn(|k| {
                     if still && k == 0 {
                         [0.0, 0.0]
                     } else {
@@ -334,7 +340,7 @@ mod tests {
                     disturbance: d[k],
                     wind_velocity_m_s: winds[k],
                 };
-                let ext_l = External::<Lanes<W>, N, Lanes<W>> {
+                let ext_l = External::<Lanes<WIDTH>, N, Lanes<WIDTH>> {
                     vessel: vessel.map(|row| row.map(Lanes::splat)),
                     disturbance: gather(&d),
                     wind_velocity_m_s: std::array::from_fn(|c| {
@@ -342,7 +348,7 @@ mod tests {
                     }),
                 };
                 let (ql, qdl) = (gather(&q), gather(&qd));
-                let ul: Vec<Lanes<W>> = (0..m)
+                let ul: Vec<Lanes<WIDTH>> = (0..m)
                     .map(|j| Lanes(std::array::from_fn(|k| u[k][j])))
                     .collect();
                 let name = format!("{} {law:?} {air:?} still={still}", M::KIND);
@@ -350,14 +356,14 @@ mod tests {
                 let a = group
                     .acceleration_generic(&ql, &qdl, &ul, &ext_l, true)
                     .unwrap();
-                let (terms, sway) = plant.evaluate_pass_with::<Lanes<W>, Lanes<W>, true>(
+                let (terms, sway) = plant.evaluate_pass_with::<Lanes<WIDTH>, Lanes<WIDTH>, true>(
                     &ql,
                     &qdl,
                     &ext_l.vessel,
                     group.masses,
                 );
                 let sway = sway.unwrap();
-                for k in 0..W {
+                for k in 0..WIDTH {
                     let want = plants[k]
                         .acceleration_generic(&q[k], &qd[k], &u[k], &ext(k), true)
                         .unwrap();
@@ -401,12 +407,23 @@ mod tests {
 
     #[test]
     fn every_lane_is_its_own_f64_pass_to_the_bit() {
-        check(LabGantry2dParams::default());
-        check(LabGantry3dParams::default());
-        check(GantryCrane2dParams::default());
-        check(GantryCrane3dParams::default());
-        check(BoomCrane2dParams::default());
-        check(BoomCrane3dParams::default());
+        check::<_, 2, W>(LabGantry2dParams::default());
+        check::<_, 4, W>(LabGantry3dParams::default());
+        check::<_, 3, W>(GantryCrane2dParams::default());
+        check::<_, 4, W>(GantryCrane3dParams::default());
+        check::<_, 3, W>(BoomCrane2dParams::default());
+        check::<_, 5, W>(BoomCrane3dParams::default());
+    }
+
+    /// The widths whose arithmetic is not AVX's: SSE2's two lanes, and the
+    /// loop over lanes of any other width, which is what every width runs
+    /// on a build without those instructions.
+    #[test]
+    fn lanes_of_other_widths_are_each_their_own_f64_pass_to_the_bit() {
+        check::<_, 5, 2>(BoomCrane3dParams::default());
+        check::<_, 5, 3>(BoomCrane3dParams::default());
+        check::<_, 4, 3>(GantryCrane3dParams::default());
+        check::<_, 2, 3>(LabGantry2dParams::default());
     }
 
     #[test]
@@ -551,5 +568,84 @@ mod tests {
         let mut calm_heave = moving;
         calm_heave[0][2] = 0.0;
         assert!(vessel_lanes(&[moving, calm_heave, moving, moving]).is_some());
+    }
+
+    /// The ground sway's three degenerate cases, each in one lane beside a
+    /// lane that is not degenerate: a radial axis with no horizontal part
+    /// (lane 1), a payload at its suspension point (lane 2), a rope level
+    /// with the suspension along the radial axis, where `asin` meets ±1
+    /// (lane 3). Over lanes, `Real::choose` evaluates both sides of each
+    /// branch and blends them; every part of every lane (value, gradient,
+    /// path derivatives) must be what the `f64` pass takes on its branch.
+    /// The pass's own states never reach these cases.
+    #[test]
+    fn the_sways_degenerate_cases_are_each_lanes_own_to_the_bit() {
+        type J<S> = PathJet<S, f64, nalgebra::Const<5>>;
+        /// The suspension, the payload and the radial axis in the vessel
+        /// frame.
+        type Case = ([f64; 3], [f64; 3], [f64; 3]);
+        let cases: [Case; W] = [
+            ([0.0, 0.0, 10.0], [0.5, -0.3, 0.0], [1.0, 0.2, 0.0]),
+            ([0.0, 0.0, 10.0], [0.4, 0.6, 1.0], [0.0, 0.0, 1.0]),
+            ([1.0, 2.0, 10.0], [1.0, 2.0, 10.0], [1.0, 0.0, 0.0]),
+            ([0.0, 0.0, 10.0], [2.0, 0.0, 10.0], [1.0, 0.0, 0.0]),
+        ];
+        let rates = [0.3, -0.2, 0.1];
+        fn bodies<S: Real>(
+            top: [S; 3],
+            bottom: [S; 3],
+            radial: [S; 3],
+            rate: impl Fn(usize) -> S,
+        ) -> Bodies<J<S>> {
+            let mut b = Bodies::<J<S>>::zeros();
+            for c in 0..3 {
+                b.suspension.in_vessel[c] = J::from_re(top[c]);
+                b.points[BoomCrane3dParams::PAYLOAD].in_vessel[c] =
+                    J::coordinate(c, bottom[c], rate(c));
+                b.radial_in_vessel[c] = J::from_re(radial[c]);
+            }
+            b
+        }
+        let rot = |one: J<Lanes<W>>| {
+            nalgebra::Matrix3::from_fn(|i, j| if i == j { one } else { one - one })
+        };
+        let gather3 = |f: fn(&Case) -> [f64; 3]| -> [Lanes<W>; 3] {
+            std::array::from_fn(|c| Lanes(std::array::from_fn(|k| f(&cases[k])[c])))
+        };
+        let lanes = bodies(gather3(|c| c.0), gather3(|c| c.1), gather3(|c| c.2), |c| {
+            Lanes::splat(rates[c])
+        });
+        let got = sway_from_bodies::<_, BoomCrane3dParams, 5>(
+            &lanes,
+            &rot(J::from_re(Lanes::splat(1.0))),
+        );
+        let same = |what: &str, a: f64, b: f64| {
+            assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                "{what}: {a} against {b}"
+            );
+        };
+        for (k, (top, bottom, radial)) in cases.iter().enumerate() {
+            let one = bodies(*top, *bottom, *radial, |c| rates[c]);
+            let rot_f = nalgebra::Matrix3::<J<f64>>::from_fn(|i, j| {
+                J::from_re(if i == j { 1.0 } else { 0.0 })
+            });
+            let want = sway_from_bodies::<_, BoomCrane3dParams, 5>(&one, &rot_f);
+            for r in 0..2 {
+                let (l, f) = (&got[r], &want[r]);
+                same(&format!("δ{r}, lane {k}"), l.re.0[k], f.re);
+                same(&format!("δ̇{r}, lane {k}"), l.v1.0[k], f.v1);
+                same(&format!("δ̈{r}, lane {k}"), l.v2.0[k], f.v2);
+                for i in 0..5 {
+                    same(&format!("∂δ{r}/∂q{i}, lane {k}"), l.grad[i].0[k], f.grad[i]);
+                }
+            }
+            // Each lane took the branch it is there for.
+            match k {
+                2 => assert_eq!(want[1].re, 0.0, "no rope: no radial sway"),
+                3 => assert_eq!(want[1].re, std::f64::consts::FRAC_PI_2, "level rope"),
+                _ => assert!(want[1].re.abs() < 1.0, "lane {k}: {}", want[1].re),
+            }
+        }
     }
 }

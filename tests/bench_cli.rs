@@ -145,7 +145,13 @@ fn bench_service_reports_a_small_count() {
     let point = &r["counts"][0];
     assert_eq!(point["twins"], 2, "{r}");
     assert_eq!(point["faulted_runs"], 0, "{r}");
-    for key in ["steps_per_s", "cpu_cores", "rss_mib", "steady_batches"] {
+    for key in [
+        "steps_per_s",
+        "cpu_cores",
+        "rss_mib",
+        "steady_batches",
+        "steady_window_s",
+    ] {
         assert!(point[key].as_f64().unwrap() > 0.0, "{key}: {r}");
     }
     assert!(point["keeps_real_time"].is_boolean(), "{r}");
@@ -164,5 +170,40 @@ fn bench_service_reports_a_small_count() {
         fresh.is_some(),
         point["fresh_keeps_real_time"] == true,
         "{r}"
+    );
+}
+
+/// Runs too short for a steady window (it opens 2 s after the last
+/// transfer started and closes 1 s before the runs end): the count fails,
+/// says why, and claims no figure of the window.
+#[test]
+fn bench_service_fails_a_count_without_a_steady_window_and_says_so() {
+    let dir = common::repo_root();
+    let run = common::cranetwin_in(
+        &dir,
+        &[
+            "bench",
+            "service",
+            "--twins",
+            "2",
+            "--seconds",
+            "2",
+            "--probe-seconds",
+            "1",
+        ],
+        "",
+    );
+    assert_eq!(run.status, 0, "{}", run.stderr);
+    let r: Value = serde_json::from_str(&run.stdout).unwrap();
+    let point = &r["counts"][0];
+    assert_eq!(point["steady_window_s"], 0.0, "{r}");
+    assert_eq!(point["steady_batches"], 0, "{r}");
+    assert_eq!(point["keeps_real_time"], false, "{r}");
+    assert_eq!(point["fresh_keeps_real_time"], false, "{r}");
+    assert!(r["largest_twins_keeping_real_time"].is_null(), "{r}");
+    assert!(
+        run.stderr.contains("2 twins: no steady window"),
+        "{}",
+        run.stderr
     );
 }

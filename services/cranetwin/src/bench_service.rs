@@ -74,6 +74,10 @@ pub struct CapacityPoint {
     pub late_batches: u64,
     /// Time to create the transfers over HTTP, s (the ramp).
     pub ramp_s: f64,
+    /// Length of the steady window the `steady_*` figures cover, s. Zero
+    /// when there was none: the ramp outlasted the runs less 3 s (an
+    /// overloaded count); the count then fails, with nothing measured.
+    pub steady_window_s: f64,
     /// The same, in the steady window: every twin running, from 2 s after
     /// the ramp to 1 s before the first run ends.
     pub steady_max_lag_s: f64,
@@ -675,6 +679,15 @@ pub fn capacity(
             ),
             _ => (0.0, 0.0),
         };
+        let steady_window_s = match busy_window {
+            Some((t0, t1, ..)) => t1 - t0,
+            None => 0.0,
+        };
+        if steady_window_s <= 0.0 {
+            eprintln!(
+                "{n} twins: no steady window, which runs from 2 s after the last transfer started (at {ramp_s:.1} s) to 1 s before the runs end (at {seconds} s): the count fails, unmeasured"
+            );
+        }
         // The twins' time over the same samples as the load.
         let stale_fraction = match (busy_window, stale_window) {
             (Some((t0, t1, ..)), Some((a, b))) if t1 > t0 => (b - a) / (n as f64 * (t1 - t0)),
@@ -687,6 +700,7 @@ pub fn capacity(
             max_lag_s: max_lag,
             max_staleness_s: max_stale,
             ramp_s,
+            steady_window_s,
             steady_max_lag_s: steady_lag,
             steady_max_staleness_s: steady_stale,
             steady_late_batches: steady_late,

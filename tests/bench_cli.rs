@@ -104,23 +104,7 @@ fn bench_engine_rejects_bad_arguments() {
 /// the end).
 #[test]
 fn bench_service_reports_a_small_count() {
-    let dir = common::repo_root();
-    let run = common::cranetwin_in(
-        &dir,
-        &[
-            "bench",
-            "service",
-            "--twins",
-            "2",
-            "--seconds",
-            "8",
-            "--probe-seconds",
-            "1",
-        ],
-        "",
-    );
-    assert_eq!(run.status, 0, "{}", run.stderr);
-    let r: Value = serde_json::from_str(&run.stdout).unwrap();
+    let (r, _) = bench_service_of_two_twins("8");
     let physics = &r["physics_only"];
     assert!(physics["steps_per_s"].as_f64().unwrap() > 0.0, "{r}");
     assert!(physics["twins_at_real_time"].as_f64().unwrap() > 0.0, "{r}");
@@ -178,6 +162,19 @@ fn bench_service_reports_a_small_count() {
 /// says why, and claims no figure of the window.
 #[test]
 fn bench_service_fails_a_count_without_a_steady_window_and_says_so() {
+    let (r, stderr) = bench_service_of_two_twins("2");
+    let point = &r["counts"][0];
+    assert_eq!(point["steady_window_s"], 0.0, "{r}");
+    assert_eq!(point["steady_batches"], 0, "{r}");
+    assert_eq!(point["keeps_real_time"], false, "{r}");
+    assert_eq!(point["fresh_keeps_real_time"], false, "{r}");
+    assert!(r["largest_twins_keeping_real_time"].is_null(), "{r}");
+    assert!(stderr.contains("2 twins: no steady window"), "{stderr}");
+}
+
+/// `cranetwin bench service` on two twins for `seconds`, with 1 s probes:
+/// its JSON report and its standard error.
+fn bench_service_of_two_twins(seconds: &str) -> (Value, String) {
     let dir = common::repo_root();
     let run = common::cranetwin_in(
         &dir,
@@ -187,23 +184,12 @@ fn bench_service_fails_a_count_without_a_steady_window_and_says_so() {
             "--twins",
             "2",
             "--seconds",
-            "2",
+            seconds,
             "--probe-seconds",
             "1",
         ],
         "",
     );
     assert_eq!(run.status, 0, "{}", run.stderr);
-    let r: Value = serde_json::from_str(&run.stdout).unwrap();
-    let point = &r["counts"][0];
-    assert_eq!(point["steady_window_s"], 0.0, "{r}");
-    assert_eq!(point["steady_batches"], 0, "{r}");
-    assert_eq!(point["keeps_real_time"], false, "{r}");
-    assert_eq!(point["fresh_keeps_real_time"], false, "{r}");
-    assert!(r["largest_twins_keeping_real_time"].is_null(), "{r}");
-    assert!(
-        run.stderr.contains("2 twins: no steady window"),
-        "{}",
-        run.stderr
-    );
+    (serde_json::from_str(&run.stdout).unwrap(), run.stderr)
 }

@@ -1892,13 +1892,19 @@ fn paced_twins_stepped_in_lanes_store_what_they_store_alone() {
     let (alone, no_lane_steps) = trajectories("lanes-off", "workers = 1\nstep_in_lanes = false\n");
     assert!(lane_steps > 0.0, "no step in lanes");
     assert_eq!(no_lane_steps, 0.0);
-    for (k, (g, a)) in grouped.iter().zip(&alone).enumerate() {
+    same_trajectories(&grouped, &alone, 40, "twin");
+}
+
+/// Each of `grouped` has more than `rows` lines and is, byte for byte,
+/// the trajectory of the same run in `alone`.
+fn same_trajectories(grouped: &[String], alone: &[String], rows: usize, what: &str) {
+    for (k, (g, a)) in grouped.iter().zip(alone).enumerate() {
         assert!(
-            g.lines().count() > 40,
-            "twin {k}: {} rows",
+            g.lines().count() > rows,
+            "{what} {k}: {} rows",
             g.lines().count()
         );
-        assert!(g == a, "twin {k}: the trajectories differ");
+        assert!(g == a, "{what} {k}: the trajectories differ");
     }
 }
 
@@ -1980,14 +1986,7 @@ fn fast_simulations_stepped_in_lanes_store_what_they_store_alone() {
         controls >= 0.5 * steps,
         "{controls} of {steps} with the passes in lanes"
     );
-    for (k, (g, a)) in grouped.iter().zip(&alone).enumerate() {
-        assert!(
-            g.lines().count() > 250,
-            "simulation {k}: {} rows",
-            g.lines().count()
-        );
-        assert!(g == a, "simulation {k}: the trajectories differ");
-    }
+    same_trajectories(&grouped, &alone, 250, "simulation");
     // The sweep's members differ: the comparison is not of one run.
     assert!(grouped[0] != grouped[4]);
 }

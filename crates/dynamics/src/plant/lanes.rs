@@ -75,8 +75,9 @@ pub struct TermsAndSwayLanes<const N: usize, const W: usize> {
 /// one type carry different payloads (of their own mass and area), a
 /// transfer may pick one up or set it down, and each crane's friction is
 /// identified on its own: plants that differ in these alone still share a
-/// pass, each lane with its own ([`Plant::lanes`]). The wind itself is the environment's,
-/// and may be each lane's own ([`Self::acceleration_generic`]).
+/// pass, each lane with its own ([`Plant::lanes`]). The wind itself is the
+/// environment's, and may be each lane's own
+/// ([`Self::acceleration_generic`]).
 #[derive(Debug, Clone)]
 pub struct PlantLanes<M, const N: usize, const W: usize> {
     plant: Plant<M, N>,

@@ -256,41 +256,48 @@ where
     let u = &u_lanes[..inputs];
     let t: [f64; LANES] = std::array::from_fn(|k| pending[k].t);
 
-    // One stage at the lanes' times `ts` and states, in `envs`.
+    // The lanes' surroundings at their times `ts`: the vessel each plant
+    // feels, the disturbance, and each lane's own wind (twins on other
+    // vessels, gusts of other seeds). They depend on time alone, so the
+    // two mid-point stages share one.
+    let external =
+        |ts: [f64; LANES], envs: &[Environment<N>; LANES]| -> Option<External<L, N, L>> {
+            let mut vessels = [[[0.0; 6]; 3]; LANES];
+            for k in 0..LANES {
+                vessels[k] = vessel_arrays(
+                    &runs[k]
+                        .plant
+                        .effective_vessel(ts[k], &envs[k].vessel)
+                        .ok()?,
+                );
+            }
+            Some(External {
+                vessel: vessel_lanes(&vessels)?,
+                disturbance: gather(
+                    std::array::from_fn::<_, LANES, _>(|k| SVector::from(envs[k].disturbance))
+                        .each_ref(),
+                ),
+                wind_velocity_m_s: std::array::from_fn(|c| {
+                    Lanes(std::array::from_fn(|k| envs[k].wind_velocity_m_s[c]))
+                }),
+            })
+        };
+    // One stage at the lanes' times `ts` and states, in `ext`.
     let stage = |ts: [f64; LANES],
                  q: &SVector<L, N>,
                  qd: &SVector<L, N>,
-                 envs: &[Environment<N>; LANES],
+                 ext: &External<L, N, L>,
                  terms: Option<InertialTerms<L, N>>|
      -> Option<SVector<L, N>> {
-        let mut vessels = [[[0.0; 6]; 3]; LANES];
         for k in 0..LANES {
             runs[k]
                 .plant
                 .check_state(ts[k], &lane(q, k), &lane(qd, k))
                 .ok()?;
-            vessels[k] = vessel_arrays(
-                &runs[k]
-                    .plant
-                    .effective_vessel(ts[k], &envs[k].vessel)
-                    .ok()?,
-            );
         }
-        // Each lane in its own wind (twins on other vessels, gusts of
-        // other seeds): a drag over lanes takes each lane's.
-        let ext = External::<L, N, L> {
-            vessel: vessel_lanes(&vessels)?,
-            disturbance: gather(
-                std::array::from_fn::<_, LANES, _>(|k| SVector::from(envs[k].disturbance))
-                    .each_ref(),
-            ),
-            wind_velocity_m_s: std::array::from_fn(|c| {
-                Lanes(std::array::from_fn(|k| envs[k].wind_velocity_m_s[c]))
-            }),
-        };
         let qdd = match terms {
-            Some(terms) => plant.acceleration_from_terms(&terms, q, qd, u, &ext, true),
-            None => plant.acceleration_generic(q, qd, u, &ext, true),
+            Some(terms) => plant.acceleration_from_terms(&terms, q, qd, u, ext, true),
+            None => plant.acceleration_generic(q, qd, u, ext, true),
         }?;
         qdd.iter()
             .all(|a| a.0.iter().all(|x| x.is_finite()))
@@ -313,7 +320,7 @@ where
     } else {
         None
     };
-    let a1 = stage(t, &q, &v, &envs1, terms1)?;
+    let a1 = stage(t, &q, &v, &external(t, &envs1)?, terms1)?;
     let half = 0.5 * h;
     let half_l = L::splat(half);
     let q2 = q + v * half_l;
@@ -330,17 +337,18 @@ where
     };
     let envs2: [Environment<N>; LANES] =
         std::array::from_fn(|k| env_at(k, t_half[k], (t[k], &envs1[k])));
-    let a2 = stage(t_half, &q2, &v2, &envs2, None)?;
+    let ext2 = external(t_half, &envs2)?;
+    let a2 = stage(t_half, &q2, &v2, &ext2, None)?;
     let q3 = q + v2 * half_l;
     let v3 = v + a2 * half_l;
-    let a3 = stage(t_half, &q3, &v3, &envs2, None)?;
+    let a3 = stage(t_half, &q3, &v3, &ext2, None)?;
     let h_l = L::splat(h);
     let q4 = q + v3 * h_l;
     let v4 = v + a3 * h_l;
     let t_end: [f64; LANES] = std::array::from_fn(|k| t[k] + h);
     let envs4: [Environment<N>; LANES] =
         std::array::from_fn(|k| env_at(k, t_end[k], (t_half[k], &envs2[k])));
-    let a4 = stage(t_end, &q4, &v4, &envs4, None)?;
+    let a4 = stage(t_end, &q4, &v4, &external(t_end, &envs4)?, None)?;
     let sixth = L::splat(h / 6.0);
     let two = L::splat(2.0);
     let q_new = q + (v + (v2 + v3) * two + v4) * sixth;

@@ -343,10 +343,9 @@ pub trait TwinStepper: Send {
     fn as_any_mut(&mut self) -> &mut dyn std::any::Any;
     /// Whether `other` steps the same plant, model and parameters, now,
     /// but for the payload mass, the friction coefficients and the drag's
-    /// factor (`½ ρ c_d S_p`): only such
-    /// runs step together in lanes
-    /// ([`step_lanes`]; `Plant::shares_lanes_with`), so an owner keeps them side by
-    /// side.
+    /// factor (`½ ρ c_d S_p`): only such runs step together in lanes
+    /// ([`step_lanes`]; `Plant::shares_lanes_with`), so an owner keeps
+    /// them side by side.
     fn shares_lanes_with(&self, other: &dyn TwinStepper) -> bool;
     /// The run as `Any`, for [`TwinStepper::shares_lanes_with`].
     fn as_any(&self) -> &dyn std::any::Any;

@@ -34,6 +34,9 @@ pub const STALE_AFTER_S: f64 = 0.05;
 /// Wall time a fast run may take per tick before the others get a turn,
 /// on a worker without paced runs.
 const FAST_SLICE: Duration = Duration::from_millis(4);
+/// A fast batch reads the clock once every this many steps (a step takes
+/// a few microseconds; a clock read would be a tenth of one).
+const FAST_STEPS_PER_CLOCK_READ: u64 = 8;
 /// Beside paced runs, the fast runs of a worker share this per tick, so a
 /// paced twin waits for its worker at most about a tick plus this.
 const FAST_BUDGET_BESIDE_PACED: Duration = Duration::from_millis(1);
@@ -523,11 +526,9 @@ fn signed_secs(a: Instant, b: Instant) -> f64 {
 
 /// Takes a new run in after the last run of its plant (model and
 /// parameters, the payload mass, friction coefficients and drag factor
-/// aside:
-/// `TwinStepper::shares_lanes_with`),
-/// step and pace, so that such runs sit side by side and
-/// four consecutive runs form a group ([`groupable`]) in a mixed fleet
-/// too. A run of a new kind goes last. A paced run's clock is aligned to
+/// aside: `TwinStepper::shares_lanes_with`), step and pace, so that such
+/// runs sit side by side and four consecutive runs form a group
+/// ([`groupable`]) in a mixed fleet too. A run of a new kind goes last. A paced run's clock is aligned to
 /// its step ([`aligned_start`]).
 fn add_job(jobs: &mut Vec<Job>, mut job: Job) {
     if job.run.pace == Pace::Realtime {
@@ -645,7 +646,7 @@ fn panic_text(panic: &Box<dyn std::any::Any + Send>) -> String {
 /// Four paced runs then step each alone up to its wall clock; a run with
 /// nothing due takes no step, as alone. Four fast runs step together for
 /// the four slices they would take alone (`fast_slice` each, the clock
-/// read every 8 steps) or until one ends: the others wait for the next
+/// read every [`FAST_STEPS_PER_CLOCK_READ`] steps) or until one ends: the others wait for the next
 /// tick, where the worker groups them anew.
 fn advance_group(
     mut group: [&mut Job; LANES],
@@ -666,7 +667,11 @@ fn advance_group(
     };
     let mut together = 0u64;
     while (0..LANES).all(|k| status[k] == StepStatus::Continue && due(group[k], targets[k])) {
-        if fast && together > 0 && together.is_multiple_of(8) && slice.elapsed() >= budget {
+        if fast
+            && together > 0
+            && together.is_multiple_of(FAST_STEPS_PER_CLOCK_READ)
+            && slice.elapsed() >= budget
+        {
             break;
         }
         together += 1;
@@ -794,7 +799,7 @@ fn advance(job: &mut Job, sinks: &Sinks, w: &mut WindowStats, fast_slice: Durati
         None => {
             let slice = Instant::now();
             'slice: loop {
-                for _ in 0..8 {
+                for _ in 0..FAST_STEPS_PER_CLOCK_READ {
                     status = step_once(job, sinks);
                     steps += 1;
                     if status != StepStatus::Continue {
